@@ -1,0 +1,407 @@
+#include "app/scenario.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <system_error>
+
+#include <Eigen/Geometry>
+
+#include "app/yaml_reader.h"
+#include "twin/object_model.h"
+#include "twin/renderer.h"
+
+#ifndef VFAS_SOURCE_DIR
+#error "VFAS_SOURCE_DIR (the project's source directory, a string literal) must be defined"
+#endif
+
+namespace vfas::app {
+namespace {
+
+namespace fs = std::filesystem;
+using internal::FormatNumber;
+using internal::Interval;
+using internal::YamlMap;
+using internal::YamlValue;
+
+// Ranges of the schema; docs/scenario.md lists them.
+constexpr Interval kDuration = Interval::OpenClosed(0.0, 3600.0);
+constexpr Interval kTimeStep = Interval::Closed(1e-4, 0.01);
+constexpr Interval kSolverIterations = Interval::Closed(1, 1000);
+constexpr Interval kGripperWidth = Interval::Closed(0.0, 0.08);  // the Panda hand's stroke
+constexpr Interval kFriction = Interval::Closed(0.0, 10.0);
+constexpr Interval kMass = Interval::OpenClosed(0.0, 100.0);
+constexpr Interval kImageSize = Interval::Closed(16, 4096);
+constexpr Interval kFieldOfView = Interval::Open(0.0, 170.0);
+constexpr Interval kFrameRate = Interval::OpenClosed(0.0, 1000.0);
+constexpr Interval kColorComponent = Interval::Closed(0.0, 1.0);
+constexpr std::size_t kUnbounded = std::numeric_limits<std::size_t>::max();
+
+constexpr char kDefaultUrdfPath[] = VFAS_SOURCE_DIR "/assets/panda/panda.urdf";
+
+// Where relative paths in a scenario are looked up, in order.
+using SearchDirs = std::vector<fs::path>;
+
+std::string Quote(const std::string& text) {
+  std::string quoted(1, '\'');
+  quoted += text;
+  quoted += '\'';
+  return quoted;
+}
+
+std::string Join(const std::vector<std::string>& items) {
+  std::string joined;
+  for (const std::string& item : items) joined += (joined.empty() ? "" : ", ") + item;
+  return joined;
+}
+
+Eigen::Vector3d ReadVector3(const YamlValue& value) {
+  const std::vector<double> v = value.AsDoubles(3);
+  return {v[0], v[1], v[2]};
+}
+
+std::string ReadNonEmptyString(const YamlValue& value) {
+  std::string text = value.AsString();
+  if (text.empty()) value.Fail("expected a non-empty string");
+  return text;
+}
+
+// The absolute path of an existing regular file named by `value`.
+std::string ReadExistingFile(const YamlValue& value, const SearchDirs& search_dirs) {
+  const std::string text = ReadNonEmptyString(value);
+  const fs::path path(text);
+  std::vector<fs::path> candidates;
+  if (path.is_absolute()) {
+    candidates.push_back(path);
+  } else {
+    for (const fs::path& dir : search_dirs) candidates.push_back(dir / path);
+  }
+  std::vector<std::string> tried;
+  for (const fs::path& candidate : candidates) {
+    std::error_code error;
+    if (fs::is_regular_file(candidate, error)) {
+      return fs::absolute(candidate).lexically_normal().string();
+    }
+    tried.push_back(Quote(candidate.lexically_normal().string()));
+  }
+  value.Fail("cannot find file " + Quote(text) + " (tried " + Join(tried) + ")");
+}
+
+// {xyz: [x, y, z], rpy: [roll, pitch, yaw]}: metres and radians, R = Rz(yaw) Ry(pitch) Rx(roll).
+Eigen::Isometry3d ReadPose(const YamlValue& value) {
+  const YamlMap map(value, {"xyz", "rpy"});
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  if (const auto xyz = map.Find("xyz")) pose.translation() = ReadVector3(*xyz);
+  if (const auto rpy = map.Find("rpy")) {
+    const Eigen::Vector3d a = ReadVector3(*rpy);
+    pose.linear() = (Eigen::AngleAxisd(a.z(), Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(a.y(), Eigen::Vector3d::UnitY()) *
+                     Eigen::AngleAxisd(a.x(), Eigen::Vector3d::UnitX()))
+                        .toRotationMatrix();
+  }
+  return pose;
+}
+
+// [r, g, b] or [r, g, b, a], each in [0, 1]; alpha defaults to 1.
+twin::Rgba ReadColor(const YamlValue& value) {
+  const std::vector<double> c = value.AsDoubles(3, 4, kColorComponent);
+  return {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]),
+          c.size() == 4 ? static_cast<float>(c[3]) : 1.0f};
+}
+
+twin::PhysicsConfig ReadPhysics(const YamlValue& value) {
+  const YamlMap map(value, {"time_step_s", "gravity_mps2", "solver_iterations"});
+  twin::PhysicsConfig config;
+  if (const auto v = map.Find("time_step_s")) config.time_step_s = v->AsDouble(kTimeStep);
+  if (const auto v = map.Find("gravity_mps2")) config.gravity_mps2 = ReadVector3(*v);
+  if (const auto v = map.Find("solver_iterations")) {
+    config.solver_iterations = v->AsInt(kSolverIterations);
+  }
+  return config;
+}
+
+twin::RobotConfig DefaultRobot() {
+  twin::RobotConfig config;
+  config.urdf_path = kDefaultUrdfPath;
+  return config;
+}
+
+twin::RobotConfig ReadRobot(const YamlValue& value, const SearchDirs& search_dirs) {
+  const YamlMap map(value, {"urdf", "base_pose", "q_initial", "gripper_width_initial_m",
+                            "finger_joints", "acceleration_limits"});
+  twin::RobotConfig config = DefaultRobot();
+  if (const auto v = map.Find("urdf")) config.urdf_path = ReadExistingFile(*v, search_dirs);
+  if (const auto v = map.Find("base_pose")) config.T_world_base = ReadPose(*v);
+  const auto q_initial = map.Find("q_initial");
+  if (q_initial) config.q_initial = q_initial->AsDoubles(1, kUnbounded);
+  if (const auto v = map.Find("gripper_width_initial_m")) {
+    config.gripper_width_initial_m = v->AsDouble(kGripperWidth);
+  }
+  if (const auto v = map.Find("finger_joints")) {
+    config.finger_joints.clear();
+    for (const YamlValue& joint : v->AsSequence()) {
+      config.finger_joints.push_back(ReadNonEmptyString(joint));
+    }
+  }
+  const auto acceleration_limits = map.Find("acceleration_limits");
+  if (acceleration_limits) {
+    config.acceleration_limits =
+        acceleration_limits->AsDoubles(1, kUnbounded, Interval::GreaterThan(0.0));
+  }
+  if (config.acceleration_limits.size() != config.q_initial.size()) {
+    (acceleration_limits ? *acceleration_limits : q_initial ? *q_initial : map.value())
+        .Fail("robot.q_initial has " + std::to_string(config.q_initial.size()) +
+              " joints but robot.acceleration_limits has " +
+              std::to_string(config.acceleration_limits.size()) +
+              " values (the Panda's 7 unless given); give one limit per joint");
+  }
+  return config;
+}
+
+twin::TableConfig ReadTable(const YamlValue& value) {
+  const YamlMap map(value, {"enabled", "size_m", "top_center_m", "friction", "color"});
+  twin::TableConfig config;
+  if (const auto v = map.Find("enabled")) config.enabled = v->AsBool();
+  if (const auto v = map.Find("size_m")) {
+    const std::vector<double> size = v->AsDoubles(3, Interval::GreaterThan(0.0));
+    config.size_m = {size[0], size[1], size[2]};
+  }
+  if (const auto v = map.Find("top_center_m")) config.top_center_m = ReadVector3(*v);
+  if (const auto v = map.Find("friction")) config.friction = v->AsDouble(kFriction);
+  if (const auto v = map.Find("color")) config.color = ReadColor(*v);
+  return config;
+}
+
+// One entry of `objects`; `earlier` are the entries before it (their names must differ).
+twin::ObjectConfig ReadObject(const YamlValue& value, const SearchDirs& search_dirs,
+                              const std::vector<std::string>& catalog,
+                              const std::vector<twin::ObjectConfig>& earlier) {
+  const YamlMap map(value, {"name", "model", "mesh", "scale", "collision", "mass_kg", "friction",
+                            "color", "pose"});
+  twin::ObjectConfig config;
+  const YamlValue name = map.Get("name");
+  config.name = ReadNonEmptyString(name);
+  for (std::size_t i = 0; i < earlier.size(); ++i) {
+    if (earlier[i].name == config.name) {
+      name.Fail("duplicate object name " + Quote(config.name) + " (also objects[" +
+                std::to_string(i) + "])");
+    }
+  }
+
+  const auto model = map.Find("model");
+  const auto mesh = map.Find("mesh");
+  if (model && mesh) map.value().Fail("give either 'model' or 'mesh', not both");
+  if (!model && !mesh) map.value().Fail("missing key 'model' or 'mesh' (give exactly one)");
+  if (model) {
+    config.model = model->AsString();
+    if (std::find(catalog.begin(), catalog.end(), config.model) == catalog.end()) {
+      model->Fail("unknown model " + Quote(config.model) + " (known: " + Join(catalog) + ")");
+    }
+    for (const char* mesh_only : {"scale", "collision"}) {
+      if (const auto v = map.Find(mesh_only)) v->Fail("only mesh objects take this key");
+    }
+  } else {
+    config.mesh_path = ReadExistingFile(*mesh, search_dirs);
+    if (const auto v = map.Find("scale")) config.scale = v->AsDouble(Interval::GreaterThan(0.0));
+    if (const auto v = map.Find("collision")) {
+      for (const YamlValue& part : v->AsSequence()) {
+        config.collision_paths.push_back(ReadExistingFile(part, search_dirs));
+      }
+    }
+  }
+  if (const auto v = map.Find("mass_kg")) config.mass_kg = v->AsDouble(kMass);
+  if (const auto v = map.Find("friction")) config.friction = v->AsDouble(kFriction);
+  if (const auto v = map.Find("color")) config.color = ReadColor(*v);
+  if (const auto v = map.Find("pose")) config.T_world_object = ReadPose(*v);
+  return config;
+}
+
+std::vector<twin::ObjectConfig> ReadObjects(const YamlValue& value,
+                                            const SearchDirs& search_dirs) {
+  const std::vector<std::string> catalog = twin::CatalogObjectNames();
+  std::vector<twin::ObjectConfig> objects;
+  for (const YamlValue& element : value.AsSequence()) {
+    objects.push_back(ReadObject(element, search_dirs, catalog, objects));
+  }
+  return objects;
+}
+
+twin::WristCameraConfig ReadWristCamera(const YamlValue& value) {
+  const YamlMap map(value, {"width", "height", "hfov_deg", "vfov_deg", "min_range_m",
+                            "max_range_m", "fps", "frame", "noise", "depth_noise_base_m",
+                            "depth_noise_quadratic_per_m", "grazing_angle_deg",
+                            "grazing_dropout"});
+  twin::WristCameraConfig config;
+  if (const auto v = map.Find("width")) config.width = v->AsInt(kImageSize);
+  if (const auto v = map.Find("height")) config.height = v->AsInt(kImageSize);
+  if (const auto v = map.Find("hfov_deg")) config.hfov_deg = v->AsDouble(kFieldOfView);
+  if (const auto v = map.Find("vfov_deg")) config.vfov_deg = v->AsDouble(kFieldOfView);
+  const auto min_range = map.Find("min_range_m");
+  const auto max_range = map.Find("max_range_m");
+  if (min_range) config.min_range_m = min_range->AsDouble(Interval::GreaterThan(0.0));
+  if (max_range) config.max_range_m = max_range->AsDouble(Interval::GreaterThan(0.0));
+  if (config.max_range_m <= config.min_range_m) {
+    (max_range ? *max_range : min_range ? *min_range : map.value())
+        .Fail("max_range_m (" + FormatNumber(config.max_range_m) +
+              ") must be greater than min_range_m (" + FormatNumber(config.min_range_m) + ")");
+  }
+  if (const auto v = map.Find("fps")) config.fps = v->AsDouble(kFrameRate);
+  if (const auto v = map.Find("frame")) config.frame = ReadNonEmptyString(*v);
+  if (const auto v = map.Find("noise")) config.noise = v->AsBool();
+  if (const auto v = map.Find("depth_noise_base_m")) {
+    config.depth_noise_base_m = v->AsDouble(Interval::AtLeast(0.0));
+  }
+  if (const auto v = map.Find("depth_noise_quadratic_per_m")) {
+    config.depth_noise_quadratic_per_m = v->AsDouble(Interval::AtLeast(0.0));
+  }
+  if (const auto v = map.Find("grazing_angle_deg")) {
+    config.grazing_angle_deg = v->AsDouble(Interval::Closed(0.0, 90.0));
+  }
+  if (const auto v = map.Find("grazing_dropout")) {
+    config.grazing_dropout = v->AsDouble(Interval::Closed(0.0, 1.0));
+  }
+  return config;
+}
+
+twin::ViewCameraConfig ReadViewCamera(const YamlValue& value) {
+  const YamlMap map(value, {"width", "height", "hfov_deg", "eye_m", "target_m", "up"});
+  twin::ViewCameraConfig config;
+  if (const auto v = map.Find("width")) config.width = v->AsInt(kImageSize);
+  if (const auto v = map.Find("height")) config.height = v->AsInt(kImageSize);
+  if (const auto v = map.Find("hfov_deg")) config.hfov_deg = v->AsDouble(kFieldOfView);
+  const auto eye = map.Find("eye_m");
+  const auto target = map.Find("target_m");
+  const auto up = map.Find("up");
+  if (eye) config.eye_m = ReadVector3(*eye);
+  if (target) config.target_m = ReadVector3(*target);
+  if (up) config.up = ReadVector3(*up);
+  const Eigen::Vector3d forward = config.target_m - config.eye_m;
+  if (forward.norm() < 1e-6) {
+    (target ? *target : eye ? *eye : map.value()).Fail("target_m must differ from eye_m");
+  }
+  if (config.up.cross(forward.normalized()).norm() < 1e-6) {
+    (up ? *up : map.value()).Fail("up must be non-zero and not parallel to target_m - eye_m");
+  }
+  return config;
+}
+
+twin::RenderConfig ReadRender(const YamlValue& value) {
+  const YamlMap map(value, {"platform", "device_index"});
+  twin::RenderConfig config;
+  if (const auto v = map.Find("platform")) {
+    try {
+      config.platform = twin::ParseEglPlatform(v->AsString());
+    } catch (const std::invalid_argument& e) {
+      v->Fail(e.what());
+    }
+  }
+  if (const auto v = map.Find("device_index")) {
+    config.device_index = v->AsInt(Interval::AtLeast(0.0));
+  }
+  return config;
+}
+
+// `num_joints`: the length of robot.q_initial, which every waypoint's q must match.
+JointTrajectory ReadTrajectory(const YamlValue& value, std::size_t num_joints) {
+  JointTrajectory trajectory;
+  for (const YamlValue& element : value.AsSequence()) {
+    const YamlMap map(element, {"time_s", "q", "gripper_width_m"});
+    JointWaypoint waypoint;
+    const YamlValue time = map.Get("time_s");
+    waypoint.time_s = time.AsDouble(Interval::AtLeast(0.0));
+    if (!trajectory.waypoints.empty() && waypoint.time_s <= trajectory.waypoints.back().time_s) {
+      time.Fail(FormatNumber(waypoint.time_s) + " is not after the previous waypoint's time (" +
+                FormatNumber(trajectory.waypoints.back().time_s) + "); times must increase");
+    }
+    const YamlValue q = map.Get("q");
+    if (q.node().IsSequence() && q.node().size() != num_joints) {
+      q.Fail("expected " + std::to_string(num_joints) +
+             " joint positions (as many as robot.q_initial), got " +
+             std::to_string(q.node().size()));
+    }
+    waypoint.q = q.AsDoubles(num_joints);
+    if (const auto v = map.Find("gripper_width_m")) {
+      waypoint.gripper_width_m = v->AsDouble(kGripperWidth);
+    }
+    trajectory.waypoints.push_back(std::move(waypoint));
+  }
+  return trajectory;
+}
+
+OutputConfig ReadOutput(const YamlValue& value) {
+  const YamlMap map(value, {"video_fps"});
+  OutputConfig config;
+  if (const auto v = map.Find("video_fps")) config.video_fps = v->AsDouble(kFrameRate);
+  return config;
+}
+
+// The whole document; `default_name` is used when it has no `name`.
+Scenario ReadScenario(const YamlValue& root, const std::string& default_name,
+                      const SearchDirs& search_dirs) {
+  const YamlMap map(root, {"name", "seed", "duration_s", "physics", "robot", "table", "objects",
+                           "wrist_camera", "view_camera", "render", "trajectory", "output"});
+  Scenario scenario;
+  scenario.name = default_name;
+  scenario.robot = DefaultRobot();
+  if (const auto v = map.Find("name")) scenario.name = ReadNonEmptyString(*v);
+  if (const auto v = map.Find("seed")) scenario.seed = v->AsUint64();
+  if (const auto v = map.Find("duration_s")) scenario.duration_s = v->AsDouble(kDuration);
+  if (const auto v = map.Find("physics")) scenario.physics = ReadPhysics(*v);
+  if (const auto v = map.Find("robot")) scenario.robot = ReadRobot(*v, search_dirs);
+  if (const auto v = map.Find("table")) scenario.table = ReadTable(*v);
+  if (const auto v = map.Find("objects")) scenario.objects = ReadObjects(*v, search_dirs);
+  if (const auto v = map.Find("wrist_camera")) scenario.wrist_camera = ReadWristCamera(*v);
+  if (const auto v = map.Find("view_camera")) scenario.view_camera = ReadViewCamera(*v);
+  if (const auto v = map.Find("render")) scenario.render = ReadRender(*v);
+  if (const auto v = map.Find("trajectory")) {
+    scenario.trajectory = ReadTrajectory(*v, scenario.robot.q_initial.size());
+  }
+  if (const auto v = map.Find("output")) scenario.output = ReadOutput(*v);
+  return scenario;
+}
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name,
+                       const fs::path& base_dir) {
+  const YAML::Node root = internal::ParseYaml(yaml_text, source_name);
+  return ReadScenario(YamlValue(root, source_name), fs::path(source_name).stem().string(),
+                      {base_dir, fs::path(VFAS_SOURCE_DIR)});
+}
+
+[[noreturn]] void ThrowFileError(const char* what, const std::string& path, int error) {
+  throw ScenarioError(std::string(what) + " scenario " + Quote(path) + ": " +
+                      std::generic_category().message(error));
+}
+
+std::string ReadScenarioFile(const std::string& path) {
+  const std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"),
+                                                             &std::fclose);
+  if (!file) ThrowFileError("cannot open", path, errno);
+  std::string text;
+  char buffer[1 << 16];
+  std::size_t count = 0;
+  while ((count = std::fread(buffer, 1, sizeof(buffer), file.get())) > 0) {
+    text.append(buffer, count);
+  }
+  if (std::ferror(file.get())) ThrowFileError("cannot read", path, errno);
+  return text;
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path) {
+  const std::string text = ReadScenarioFile(path);
+  const fs::path absolute = fs::absolute(path).lexically_normal();
+  Scenario scenario = ParseScenario(text, path, absolute.parent_path());
+  scenario.source_path = absolute.string();
+  return scenario;
+}
+
+Scenario LoadScenarioFromString(const std::string& yaml_text, const std::string& source_name) {
+  return ParseScenario(yaml_text, source_name, fs::current_path());
+}
+
+}  // namespace vfas::app

@@ -1,0 +1,69 @@
+#pragma once
+
+/// @file
+/// A scenario: everything `vfas sim` needs to set up and run one episode, loaded from YAML.
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "twin/twin_config.h"
+
+namespace vfas::app {
+
+/// A scenario file that cannot be used. what() reads "FILE:LINE:COLUMN: KEY: problem", e.g.
+/// "scenarios/x.yaml:12:5: objects[1].pose.xyz: expected a sequence of 3 numbers".
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One waypoint of a scripted joint trajectory.
+struct JointWaypoint {
+  double time_s = 0.0;                 ///< from the start of the episode, strictly increasing
+  std::vector<double> q;               ///< arm joint positions, rad (as many as the robot has)
+  std::optional<double> gripper_width_m;  ///< commanded at this waypoint's time, when given
+};
+
+/// Joint-space script: positions are interpolated between waypoints (minimum-jerk between
+/// consecutive waypoints) and sent as position targets at the physics rate.
+struct JointTrajectory {
+  std::vector<JointWaypoint> waypoints;
+};
+
+/// Output produced while running.
+struct OutputConfig {
+  double video_fps = 30.0;             ///< frame rate of --video and --frames
+};
+
+/// Everything one `vfas sim` episode needs.
+struct Scenario {
+  std::string source_path;             ///< the YAML file it came from ("" when built in code)
+  std::string name;                    ///< default: the file's stem
+  std::uint64_t seed = 0;              ///< every random choice derives from it
+  double duration_s = 5.0;             ///< episode length, simulated seconds
+  twin::PhysicsConfig physics;
+  twin::RobotConfig robot;
+  twin::TableConfig table;
+  std::vector<twin::ObjectConfig> objects;
+  twin::WristCameraConfig wrist_camera;
+  twin::ViewCameraConfig view_camera;
+  twin::RenderConfig render;
+  JointTrajectory trajectory;
+  OutputConfig output;
+};
+
+/// Loads and validates a scenario. Relative paths inside it (robot.urdf, object meshes) are
+/// resolved against the YAML file's directory, then against the project's source tree
+/// (so "assets/panda/panda.urdf" works from anywhere). Throws ScenarioError on: a missing or
+/// unreadable file, malformed YAML, an unknown key, a wrong type, an out-of-range or non-finite
+/// value, a missing referenced file, a duplicate object name, an unknown catalogue model.
+Scenario LoadScenario(const std::string& path);
+
+/// Same, from YAML text; `source_name` stands in for the file name in errors and relative paths
+/// resolve against the current directory, then the source tree.
+Scenario LoadScenarioFromString(const std::string& yaml_text, const std::string& source_name);
+
+}  // namespace vfas::app

@@ -1,0 +1,116 @@
+#include "twin/sim_camera.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "twin/twin_scene.h"
+
+namespace vfas::twin {
+namespace {
+
+TEST(DepthModelTest, CutsToRangeAndDropsOnlyGrazingPixels) {
+  WristCameraConfig config;
+  config.noise = true;
+  config.depth_noise_base_m = 0.0;
+  config.depth_noise_quadratic_per_m = 0.0;
+  cv::Mat depth(100, 100, CV_32FC1, cv::Scalar(0.3f));
+  depth(cv::Rect(0, 0, 100, 10)).setTo(0.05f);  // nearer than 7 cm
+  depth(cv::Rect(0, 10, 100, 10)).setTo(0.6f);  // farther than 50 cm
+  cv::Mat cos_incidence(100, 100, CV_32FC1, cv::Scalar(1.0f));
+  cos_incidence(cv::Rect(0, 50, 100, 50)).setTo(std::cos(85.0 * M_PI / 180.0));  // grazing half
+  cv::RNG rng(7);
+  ApplyDepthModel(config, cos_incidence, rng, &depth);
+  EXPECT_EQ(cv::countNonZero(depth(cv::Rect(0, 0, 100, 20))), 0);
+  EXPECT_EQ(cv::countNonZero(depth(cv::Rect(0, 20, 100, 30)) != 0.3f), 0);  // untouched
+  const double kept = cv::countNonZero(depth(cv::Rect(0, 50, 100, 50))) / 5000.0;
+  EXPECT_NEAR(kept, 1.0 - config.grazing_dropout, 0.03);
+}
+
+TEST(DepthModelTest, NoiseGrowsWithDistanceAsConfigured) {
+  WristCameraConfig config;
+  config.grazing_dropout = 0.0;
+  config.max_range_m = 2.0;
+  const cv::Mat cos_incidence(200, 200, CV_32FC1, cv::Scalar(1.0f));
+  for (double z : {0.1, 0.4}) {
+    cv::Mat depth(200, 200, CV_32FC1, cv::Scalar(static_cast<float>(z)));
+    cv::RNG rng(3);
+    ApplyDepthModel(config, cos_incidence, rng, &depth);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(depth, mean, stddev);
+    const double expected = config.depth_noise_base_m + config.depth_noise_quadratic_per_m * z * z;
+    EXPECT_NEAR(mean[0], z, 3.0 * expected / 200.0 + 1e-6);
+    EXPECT_NEAR(stddev[0], expected, 0.05 * expected) << "z " << z;
+  }
+}
+
+TEST(LookAtTest, ProducesAnOpticalFrame) {
+  const Eigen::Isometry3d T = LookAt({0, 0, 1}, {1, 0, 1}, {0, 0, 1});
+  EXPECT_TRUE(T.linear().col(2).isApprox(Eigen::Vector3d::UnitX()));   // z forward
+  EXPECT_TRUE(T.linear().col(0).isApprox(-Eigen::Vector3d::UnitY()));  // x right
+  EXPECT_TRUE(T.linear().col(1).isApprox(-Eigen::Vector3d::UnitZ()));  // y down
+  EXPECT_THROW(LookAt({0, 0, 0}, {0, 0, 1}, {0, 0, 1}), std::invalid_argument);
+}
+
+class WristCameraTest : public ::testing::Test {
+ protected:
+  WristCameraTest() : scene_({}, {}, Table(), {}), renderer_(scene_.world(), {}) {}
+  static TableConfig Table() {
+    TableConfig t;
+    t.color = {0.2f, 0.8f, 0.2f, 1.0f};
+    return t;
+  }
+  TwinScene scene_;
+  SceneRenderer renderer_;
+};
+
+TEST_F(WristCameraTest, SeesTheTableWhereTheRobotSaysItIs) {
+  WristCameraConfig config;
+  config.noise = false;
+  config.max_range_m = 1.0;  // the ready pose looks at the table from about 0.55 m
+  SimWristCamera camera(renderer_, scene_.world(), scene_.robot(), config, 1);
+  const core::RgbdFrame frame = camera.Capture();
+  ASSERT_EQ(frame.depth.cols, 640);
+  ASSERT_EQ(frame.depth.rows, 480);
+  EXPECT_TRUE(frame.T_base_camera.isApprox(scene_.robot().T_base_link("camera_optical_frame")));
+  // every valid pixel back-projects onto the table top (z = 0 in the base frame)
+  const auto cloud = core::BackProjectToBase(frame, 4);
+  ASSERT_GT(cloud.size(), 1000u);
+  int on_table = 0;
+  for (const auto& p : cloud) on_table += std::abs(p.z) < 0.002;
+  EXPECT_GT(on_table, static_cast<int>(0.95 * cloud.size()));
+  // the table is green where it is seen
+  const cv::Vec3b c = frame.color.at<cv::Vec3b>(240, 320);
+  if (frame.depth.at<float>(240, 320) > 0) {
+    EXPECT_GT(c[1], c[0] + 40);
+    EXPECT_GT(c[1], c[2] + 40);
+  }
+}
+
+TEST_F(WristCameraTest, DeliversFramesAtItsRate) {
+  WristCameraConfig config;
+  config.fps = 30.0;
+  config.width = 64;
+  config.height = 48;
+  SimWristCamera camera(renderer_, scene_.world(), scene_.robot(), config, 1);
+  int frames = 0;
+  for (int step = 0; step < 1000; ++step) {  // 1 s at 1 kHz
+    if (camera.Next()) ++frames;
+    scene_.world().Step();
+  }
+  EXPECT_EQ(frames, 30);
+}
+
+TEST_F(WristCameraTest, UnknownMountLinkIsAnError) {
+  WristCameraConfig config;
+  config.frame = "no_such_link";
+  try {
+    SimWristCamera camera(renderer_, scene_.world(), scene_.robot(), config, 1);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_link"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace vfas::twin

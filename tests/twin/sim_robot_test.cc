@@ -1,0 +1,272 @@
+#include "twin/sim_robot.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "tests/twin/panda_reference.h"
+#include "twin/sim_world.h"
+#include "twin/twin_scene.h"
+
+namespace vfas::twin {
+namespace {
+
+using Vector7d = Eigen::Matrix<double, 7, 1>;
+
+const Vector7d kReady = (Vector7d() << 0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398).finished();
+
+TableConfig NoTable() {
+  TableConfig t;
+  t.enabled = false;
+  return t;
+}
+
+double RotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return Eigen::AngleAxisd(a.rotation().transpose() * b.rotation()).angle();
+}
+
+TEST(SimRobotTest, ForwardKinematicsMatchesThePublishedChain) {
+  TwinScene scene({}, {}, NoTable(), {});
+  SimRobot& robot = scene.robot();
+  ASSERT_EQ(robot.num_joints(), 7);
+  std::mt19937 rng(42);
+  for (int trial = 0; trial < 50; ++trial) {
+    Vector7d q;
+    for (int i = 0; i < 7; ++i) {
+      std::uniform_real_distribution<double> u(test::kPandaQMin[i], test::kPandaQMax[i]);
+      q[i] = u(rng);
+    }
+    robot.ResetState(q, 0.04);
+    const test::PandaReferencePoses ref = test::CalcPandaReferencePoses(q);
+    for (int i = 0; i < 7; ++i) {
+      const Eigen::Isometry3d T = robot.T_base_link("panda_link" + std::to_string(i + 1));
+      EXPECT_LT((T.translation() - ref.T_base_link[i].translation()).norm(), 1e-6) << "link " << i + 1;
+      EXPECT_LT(RotationError(T, ref.T_base_link[i]), 1e-6) << "link " << i + 1;
+    }
+    const Eigen::Isometry3d T_tcp = robot.T_base_link("panda_hand_tcp");
+    EXPECT_LT((T_tcp.translation() - ref.T_base_tcp.translation()).norm(), 1e-6) << "trial " << trial;
+    EXPECT_LT(RotationError(T_tcp, ref.T_base_tcp), 1e-6) << "trial " << trial;
+  }
+}
+
+TEST(SimRobotTest, BaseFrameFollowsTheConfiguredBasePose) {
+  RobotConfig config;
+  config.T_world_base.translation() = Eigen::Vector3d(0.61, -0.50, 0.875);
+  config.T_world_base.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  TwinScene scene({}, config, NoTable(), {});
+  const test::PandaReferencePoses ref = test::CalcPandaReferencePoses(kReady);
+  const Eigen::Isometry3d expected = config.T_world_base * ref.T_base_tcp;
+  EXPECT_LT((scene.robot().T_world_link("panda_hand_tcp").translation() - expected.translation()).norm(), 1e-6);
+}
+
+TEST(SimRobotTest, JointLimitsHoldUnderAggressiveTargets) {
+  TwinScene scene({}, {}, NoTable(), {});
+  SimRobot& robot = scene.robot();
+  const std::vector<JointLimits> limits = robot.arm_limits();
+  Vector7d q_far_high, q_far_low;
+  for (int i = 0; i < 7; ++i) {
+    q_far_high[i] = test::kPandaQMax[i] + 1.0;  // beyond the limit: clamped
+    q_far_low[i] = test::kPandaQMin[i] - 1.0;
+  }
+  Vector7d max_speed = Vector7d::Zero();
+  Vector7d q_min_seen = kReady, q_max_seen = kReady;
+  for (const Vector7d& target : {q_far_high, q_far_low, Vector7d(kReady)}) {
+    robot.CommandJointPositions(target);
+    for (int step = 0; step < 4000; ++step) {
+      scene.world().Step();
+      const core::JointState s = robot.ReadState();
+      max_speed = max_speed.cwiseMax(s.qd.cwiseAbs());
+      q_min_seen = q_min_seen.cwiseMin(s.q);
+      q_max_seen = q_max_seen.cwiseMax(s.q);
+    }
+  }
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_LE(max_speed[i], test::kPandaQdMax[i] * 1.02) << "joint " << i + 1;
+    EXPECT_GT(max_speed[i], test::kPandaQdMax[i] * 0.5) << "joint " << i + 1 << " hardly moved";
+    EXPECT_GE(q_min_seen[i], test::kPandaQMin[i] - 0.005) << "joint " << i + 1;
+    EXPECT_LE(q_max_seen[i], test::kPandaQMax[i] + 0.005) << "joint " << i + 1;
+    EXPECT_DOUBLE_EQ(limits[static_cast<size_t>(i)].upper, test::kPandaQMax[i]);
+  }
+  // and it settles back at the ready pose
+  EXPECT_LT((robot.q() - kReady).cwiseAbs().maxCoeff(), 2e-3);
+}
+
+TEST(SimRobotTest, VelocityCommandsAreClampedAndStopAtTheLimits) {
+  TwinScene scene({}, {}, NoTable(), {});
+  SimRobot& robot = scene.robot();
+  Vector7d qd = Vector7d::Zero();
+  qd[0] = 100.0;  // far beyond 2.175 rad/s
+  robot.CommandJointVelocities(qd);
+  double max_speed = 0.0;
+  for (int step = 0; step < 3000; ++step) {
+    scene.world().Step();
+    max_speed = std::max(max_speed, std::abs(robot.ReadState().qd[0]));
+  }
+  EXPECT_LE(max_speed, test::kPandaQdMax[0] * 1.02);
+  EXPECT_NEAR(robot.q()[0], test::kPandaQMax[0], 0.01);
+}
+
+TEST(SimRobotTest, RejectsBadCommandsAndStates) {
+  TwinScene scene({}, {}, NoTable(), {});
+  SimRobot& robot = scene.robot();
+  Vector7d bad = kReady;
+  bad[3] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(robot.CommandJointPositions(bad), std::invalid_argument);
+  EXPECT_THROW(robot.CommandJointVelocities(Eigen::VectorXd::Zero(3)), std::invalid_argument);
+  Vector7d outside = kReady;
+  outside[3] = 0.5;  // joint 4 must stay below -0.0698
+  try {
+    robot.ResetState(outside, 0.08);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("panda_joint4"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(robot.gripper().Move(std::numeric_limits<double>::infinity(), 0.1), std::invalid_argument);
+}
+
+TEST(SimRobotTest, MissingUrdfIsAClearError) {
+  RobotConfig config;
+  config.urdf_path = "/nonexistent/robot.urdf";
+  try {
+    TwinScene scene({}, config, NoTable(), {});
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.urdf"), std::string::npos) << e.what();
+  }
+}
+
+// Solves for arm joints 2, 4 and 6 (the pitch joints) that put the TCP at `p_target` with the
+// hand's orientation unchanged, on a kinematic copy of the robot (Gauss-Newton, numeric Jacobian).
+Vector7d PitchIk(SimRobot& kinematics, Vector7d q, const Eigen::Vector3d& p_target) {
+  const int joints[3] = {1, 3, 5};
+  kinematics.ResetState(q, 0.08);
+  const Eigen::Matrix3d R_goal = kinematics.T_base_link("panda_hand_tcp").rotation();
+  auto residual = [&](const Vector7d& qq) {
+    kinematics.ResetState(qq, 0.08);
+    const Eigen::Isometry3d T = kinematics.T_base_link("panda_hand_tcp");
+    Eigen::Matrix<double, 6, 1> r;
+    r.head<3>() = T.translation() - p_target;
+    const Eigen::AngleAxisd e(R_goal.transpose() * T.rotation());
+    r.tail<3>() = e.angle() * e.axis();
+    return r;
+  };
+  for (int it = 0; it < 30; ++it) {
+    const Eigen::Matrix<double, 6, 1> r = residual(q);
+    if (r.norm() < 1e-9) break;
+    Eigen::Matrix<double, 6, 3> J;
+    for (int k = 0; k < 3; ++k) {
+      Vector7d dq = q;
+      dq[joints[k]] += 1e-6;
+      J.col(k) = (residual(dq) - r) / 1e-6;
+    }
+    const Eigen::Vector3d step = J.colPivHouseholderQr().solve(-r);
+    for (int k = 0; k < 3; ++k) q[joints[k]] += step[k];
+  }
+  return q;
+}
+
+TEST(SimRobotTest, GripperClosesOnABoxHoldsItThroughALiftAndDropsItWhenOpened) {
+  // a kinematic copy of the arm for the test's IK
+  TwinScene kinematics({}, {}, NoTable(), {});
+  kinematics.robot().ResetState(kReady, 0.08);
+  const Eigen::Isometry3d T_tcp = kinematics.robot().T_world_link("panda_hand_tcp");
+
+  // a 4 x 5 x 6 cm box, its 5 cm across the fingers, its centre 1 cm above the TCP (the finger
+  // pads span the 4.5 cm above it), on a small pedestal
+  const Eigen::Vector3d half(0.02, 0.025, 0.03);
+  const Eigen::Vector3d p_world_box = T_tcp.translation() + Eigen::Vector3d(0, 0, 0.01);
+  TableConfig pedestal;
+  pedestal.size_m = {0.12, 0.12, 0.05};
+  pedestal.top_center_m = p_world_box - Eigen::Vector3d(0, 0, half.z());
+  ObjectModel box;
+  box.name = "box";
+  box.collision = {Shape::Box(half, Eigen::Isometry3d::Identity())};
+  box.visual = box.collision;
+  box.mass_kg = 0.3;
+  box.friction = 0.8;
+  Eigen::Isometry3d T_world_box = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d y_closing = T_tcp.linear().col(1);
+  T_world_box.linear().col(2) = Eigen::Vector3d::UnitZ();
+  T_world_box.linear().col(1) = Eigen::Vector3d(y_closing.x(), y_closing.y(), 0).normalized();
+  T_world_box.linear().col(0) = T_world_box.linear().col(1).cross(Eigen::Vector3d::UnitZ());
+  T_world_box.translation() = p_world_box;
+
+  TwinScene scene({}, {}, pedestal, {});
+  SimWorld& world = scene.world();
+  SimRobot& robot = scene.robot();
+  SimObject& object = world.AddObject("box", box, T_world_box);
+  world.StepFor(0.3);  // settle on the pedestal
+  const double z_rest = object.T_world_object().translation().z();
+  EXPECT_NEAR(z_rest, T_world_box.translation().z(), 2e-3);
+
+  robot.gripper().Grasp(0.1, 40.0);
+  world.StepFor(0.8);
+  core::GripperState g = robot.gripper().ReadState();
+  EXPECT_TRUE(g.is_grasped);
+  EXPECT_NEAR(g.width_m, 2.0 * half.y(), 2e-3);
+
+  // lift 20 cm in 2 s
+  const Vector7d q_start = robot.q();
+  const Vector7d q_lifted = PitchIk(kinematics.robot(), q_start, T_tcp.translation() + Eigen::Vector3d(0, 0, 0.2));
+  for (int step = 0; step <= 2000; ++step) {
+    const double s = step / 2000.0;
+    robot.CommandJointPositions(q_start + (3 * s * s - 2 * s * s * s) * (q_lifted - q_start));
+    world.Step();
+  }
+  world.StepFor(0.5);
+  const double z_lifted = object.T_world_object().translation().z();
+  EXPECT_GT(z_lifted - z_rest, 0.19);
+  g = robot.gripper().ReadState();
+  EXPECT_TRUE(g.is_grasped);
+  const Eigen::Vector3d p_tcp_box = robot.T_world_link("panda_hand_tcp").inverse() * object.T_world_object().translation();
+  EXPECT_LT((p_tcp_box - Eigen::Vector3d(0, 0, -0.01)).norm(), 0.01) << p_tcp_box.transpose();
+
+  // open: it falls back onto the pedestal
+  robot.gripper().Move(0.08, 0.1);
+  world.StepFor(1.0);
+  EXPECT_LT(object.T_world_object().translation().z(), z_rest + 0.02);
+  EXPECT_FALSE(robot.gripper().ReadState().is_grasped);
+}
+
+TEST(SimRobotTest, GripperClosingOnNothingIsNotAGrasp) {
+  TwinScene scene({}, {}, NoTable(), {});
+  scene.robot().gripper().Grasp(0.1, 40.0);
+  scene.world().StepFor(1.0);
+  const core::GripperState g = scene.robot().gripper().ReadState();
+  EXPECT_FALSE(g.is_grasped);
+  EXPECT_LT(g.width_m, 1e-3);
+}
+
+TEST(SimRobotTest, SameCommandsGiveBitIdenticalStates) {
+  auto run = []() {
+    std::vector<ObjectConfig> objects(2);
+    objects[0].name = "can";
+    objects[0].model = "can";
+    objects[0].T_world_object.translation() = Eigen::Vector3d(0.5, 0.1, 0.0);
+    objects[1].name = "mug";
+    objects[1].model = "mug";
+    objects[1].T_world_object.translation() = Eigen::Vector3d(0.45, -0.15, 0.0);
+    TwinScene scene({}, {}, {}, objects);
+    Vector7d target = kReady;
+    target[0] = 0.4;
+    target[3] = -2.0;
+    scene.robot().CommandJointPositions(target);
+    scene.robot().gripper().Grasp(0.05, 30.0);
+    scene.world().StepFor(1.0);
+    std::vector<double> state;
+    const core::JointState s = scene.robot().ReadState();
+    state.insert(state.end(), s.q.data(), s.q.data() + 7);
+    state.insert(state.end(), s.qd.data(), s.qd.data() + 7);
+    for (const auto& o : scene.world().objects()) {
+      const Eigen::Isometry3d T = o->T_world_object();
+      state.insert(state.end(), T.data(), T.data() + 16);
+    }
+    return state;
+  };
+  const std::vector<double> a = run(), b = run();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << "entry " << i;
+}
+
+}  // namespace
+}  // namespace vfas::twin
