@@ -46,6 +46,7 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(twin)
+add_subdirectory(humansim)
 add_subdirectory(app)
 
 if(VFAS_BUILD_TESTS)

@@ -23,6 +23,7 @@ find_library(VFAS_OROCOS_KDL_LIB orocos-kdl REQUIRED)
 
 vfas_test_folder(core vfas_core)
 vfas_test_folder(twin vfas_twin urdfdom::urdfdom_model ${VFAS_KDL_PARSER_LIB} ${VFAS_OROCOS_KDL_LIB})
+vfas_test_folder(humansim vfas_humansim)
 vfas_test_folder(app vfas_app)
 if(TARGET app_tests)
   add_dependencies(app_tests vfas)

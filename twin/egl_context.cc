@@ -69,8 +69,7 @@ std::vector<EGLDeviceEXT> QueryDevices() {
 /// True for devices backed by real hardware: a DRM node or CUDA, and not Mesa's software
 /// (llvmpipe) device.
 bool IsHardwareDevice(EGLDeviceEXT device) {
-  const auto query_string =
-      GetProc<PFNEGLQUERYDEVICESTRINGEXTPROC>("eglQueryDeviceStringEXT");
+  const auto query_string = GetProc<PFNEGLQUERYDEVICESTRINGEXTPROC>("eglQueryDeviceStringEXT");
   const char* extensions = query_string(device, EGL_EXTENSIONS);
   if (extensions == nullptr) {
     eglGetError();
@@ -85,24 +84,30 @@ bool IsHardwareDevice(EGLDeviceEXT device) {
 }  // namespace
 
 std::string EglErrorString(EGLint error) {
+  struct Named {
+    EGLint code;
+    const char* name;
+  };
+  static constexpr Named kErrors[] = {
+      {EGL_SUCCESS, "EGL_SUCCESS"},
+      {EGL_NOT_INITIALIZED, "EGL_NOT_INITIALIZED"},
+      {EGL_BAD_ACCESS, "EGL_BAD_ACCESS"},
+      {EGL_BAD_ALLOC, "EGL_BAD_ALLOC"},
+      {EGL_BAD_ATTRIBUTE, "EGL_BAD_ATTRIBUTE"},
+      {EGL_BAD_CONFIG, "EGL_BAD_CONFIG"},
+      {EGL_BAD_CONTEXT, "EGL_BAD_CONTEXT"},
+      {EGL_BAD_CURRENT_SURFACE, "EGL_BAD_CURRENT_SURFACE"},
+      {EGL_BAD_DISPLAY, "EGL_BAD_DISPLAY"},
+      {EGL_BAD_MATCH, "EGL_BAD_MATCH"},
+      {EGL_BAD_NATIVE_PIXMAP, "EGL_BAD_NATIVE_PIXMAP"},
+      {EGL_BAD_NATIVE_WINDOW, "EGL_BAD_NATIVE_WINDOW"},
+      {EGL_BAD_PARAMETER, "EGL_BAD_PARAMETER"},
+      {EGL_BAD_SURFACE, "EGL_BAD_SURFACE"},
+      {EGL_CONTEXT_LOST, "EGL_CONTEXT_LOST"},
+  };
   const char* name = "unknown EGL error";
-  switch (error) {
-    case EGL_SUCCESS: name = "EGL_SUCCESS"; break;
-    case EGL_NOT_INITIALIZED: name = "EGL_NOT_INITIALIZED"; break;
-    case EGL_BAD_ACCESS: name = "EGL_BAD_ACCESS"; break;
-    case EGL_BAD_ALLOC: name = "EGL_BAD_ALLOC"; break;
-    case EGL_BAD_ATTRIBUTE: name = "EGL_BAD_ATTRIBUTE"; break;
-    case EGL_BAD_CONFIG: name = "EGL_BAD_CONFIG"; break;
-    case EGL_BAD_CONTEXT: name = "EGL_BAD_CONTEXT"; break;
-    case EGL_BAD_CURRENT_SURFACE: name = "EGL_BAD_CURRENT_SURFACE"; break;
-    case EGL_BAD_DISPLAY: name = "EGL_BAD_DISPLAY"; break;
-    case EGL_BAD_MATCH: name = "EGL_BAD_MATCH"; break;
-    case EGL_BAD_NATIVE_PIXMAP: name = "EGL_BAD_NATIVE_PIXMAP"; break;
-    case EGL_BAD_NATIVE_WINDOW: name = "EGL_BAD_NATIVE_WINDOW"; break;
-    case EGL_BAD_PARAMETER: name = "EGL_BAD_PARAMETER"; break;
-    case EGL_BAD_SURFACE: name = "EGL_BAD_SURFACE"; break;
-    case EGL_CONTEXT_LOST: name = "EGL_CONTEXT_LOST"; break;
-    default: break;
+  for (const Named& e : kErrors) {
+    if (e.code == error) name = e.name;
   }
   char code[16];
   std::snprintf(code, sizeof(code), "0x%04X", static_cast<unsigned>(error));
@@ -138,9 +143,8 @@ EglContext::EglContext(EglPlatform platform, int device_index) {
     }
     Open(display, tracks_references, "device " + std::to_string(index));
   };
-  const bool has_device_platform =
-      HasExtension(client_extensions, "EGL_EXT_device_enumeration") &&
-      HasExtension(client_extensions, "EGL_EXT_platform_device");
+  const bool has_device_platform = HasExtension(client_extensions, "EGL_EXT_device_enumeration") &&
+                                   HasExtension(client_extensions, "EGL_EXT_platform_device");
 
   switch (platform) {
     case EglPlatform::kSurfaceless:
@@ -204,21 +208,23 @@ void EglContext::Open(EGLDisplay display, bool tracks_references, std::string la
                                "] lacks EGL_KHR_surfaceless_context");
     }
     if (!eglBindAPI(EGL_OPENGL_API)) ThrowEglError("eglBindAPI(EGL_OPENGL_API)");
-    const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-                                        EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+    const EGLint config_attributes[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,
+                                        EGL_OPENGL_BIT, EGL_NONE};
     EGLConfig config = nullptr;
     EGLint num_configs = 0;
     if (!eglChooseConfig(display_, config_attributes, &config, 1, &num_configs)) {
       ThrowEglError("eglChooseConfig");
     }
     if (num_configs < 1) {
-      throw std::runtime_error("eglChooseConfig [" + platform_label_ +
-                               "] found no OpenGL config");
+      throw std::runtime_error("eglChooseConfig [" + platform_label_ + "] found no OpenGL config");
     }
-    const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3,
-                                         EGL_CONTEXT_MINOR_VERSION, 3,
+    const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                         3,
+                                         EGL_CONTEXT_MINOR_VERSION,
+                                         3,
                                          EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                                         EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                         EGL_NONE};
     context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, context_attributes);
     if (context_ == EGL_NO_CONTEXT) ThrowEglError("eglCreateContext(OpenGL 3.3 core)");
     if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_)) {

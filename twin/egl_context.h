@@ -3,9 +3,9 @@
 /// @file
 /// Internal to the renderer: an EGL display and a surfaceless OpenGL context on it.
 
-#include <string>
-
 #include <EGL/egl.h>
+
+#include <string>
 
 #include "twin/renderer.h"
 

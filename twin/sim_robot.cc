@@ -9,6 +9,7 @@
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyGearConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
@@ -31,6 +32,7 @@ constexpr double kServoTimeConstantS = 0.005;
 // A finger slower than this while grasping counts as stopped by the object.
 constexpr double kFingerStallSpeedMps = 0.002;
 constexpr double kGraspSettleS = 0.05;
+constexpr double kFingerSpeedFilterS = 0.02;
 constexpr double kFingerFriction = 1.2;
 constexpr double kLinkFriction = 0.5;
 
@@ -150,6 +152,8 @@ struct SimRobot::Joint {
   double q_ref = 0.0;   // the limited reference the motor tracks
   double qd_ref = 0.0;
   double force = 0.0;   // kForce: push at qd_target with at most this effort
+  std::string mimic_of;  // the URDF <mimic> leader, if any
+  double mimic_multiplier = 1.0;
 
   // Advances the reference toward the target within the velocity and acceleration limits.
   void AdvanceReference(double dt) {
@@ -185,6 +189,7 @@ SimRobot::SimRobot(SimWorld& world, const RobotConfig& config)
 SimRobot::~SimRobot() {
   world_.RemoveListener(this);
   btMultiBodyDynamicsWorld& bw = world_.bullet();
+  for (auto& g : gears_) bw.removeMultiBodyConstraint(g.get());
   for (auto& j : joints_) {
     bw.removeMultiBodyConstraint(j->motor.get());
     bw.removeMultiBodyConstraint(j->limit.get());
@@ -320,6 +325,10 @@ void SimRobot::Load(const RobotConfig& config) {
     }
     j->limits.velocity = joint.limits && joint.limits->velocity > 0 ? joint.limits->velocity : 1.0;
     j->limits.effort = joint.limits && joint.limits->effort > 0 ? joint.limits->effort : 100.0;
+    if (joint.mimic) {
+      j->mimic_of = joint.mimic->joint_name;
+      j->mimic_multiplier = joint.mimic->multiplier;
+    }
     joints_.push_back(std::move(j));
   }
   multibody_->setLinearDamping(0.0);
@@ -368,6 +377,25 @@ void SimRobot::Load(const RobotConfig& config) {
                                                                    j->limits.upper);
       bw.addMultiBodyConstraint(j->limit.get());
     }
+  }
+
+  // mimic joints (the Franka hand's fingers move as one): a gear constraint holds
+  // qd_follower = multiplier * qd_leader
+  for (auto& j : joints_) {
+    if (j->mimic_of.empty()) continue;
+    auto leader = std::find_if(joints_.begin(), joints_.end(), [&](const auto& o) { return o->name == j->mimic_of; });
+    if (leader == joints_.end()) {
+      throw std::runtime_error("SimRobot: URDF '" + path + "': joint '" + j->name + "' mimics unknown joint '" +
+                               j->mimic_of + "'");
+    }
+    auto gear = std::make_unique<btMultiBodyGearConstraint>(multibody_, (*leader)->link, multibody_, j->link,
+                                                            btVector3(0, 0, 0), btVector3(0, 0, 0),
+                                                            btMatrix3x3::getIdentity(), btMatrix3x3::getIdentity());
+    gear->setGearRatio(-j->mimic_multiplier);
+    gear->setErp(0.2);
+    gear->setMaxAppliedImpulse(j->limits.effort * dt);
+    bw.addMultiBodyConstraint(gear.get());
+    gears_.push_back(std::move(gear));
   }
 
   // colliders
@@ -521,10 +549,15 @@ void SimRobot::BeforeStep(double /*t_s*/, double dt_s) {
 
 void SimRobot::AfterStep(double /*t_s*/) {
   UpdateKinematics();
+  // finger speed, low-passed: contact solving makes the instantaneous speed of a finger
+  // squeezing an object jitter around zero
+  const double dt = world_.time_step_s();
+  const double speed = multibody_->getJointVel(fingers_[0]->link) + multibody_->getJointVel(fingers_[1]->link);
+  const double alpha = dt / (kFingerSpeedFilterS + dt);
+  gripper_.filtered_speed_mps_ += alpha * (speed - gripper_.filtered_speed_mps_);
   if (gripper_.mode_ == SimGripper::Mode::kGrasp) {
-    const bool stopped = std::abs(multibody_->getJointVel(fingers_[0]->link)) < kFingerStallSpeedMps &&
-                         std::abs(multibody_->getJointVel(fingers_[1]->link)) < kFingerStallSpeedMps;
-    gripper_.stalled_s_ = stopped ? gripper_.stalled_s_ + world_.time_step_s() : 0.0;
+    const bool stopped = std::abs(gripper_.filtered_speed_mps_) < kFingerStallSpeedMps;
+    gripper_.stalled_s_ = stopped ? gripper_.stalled_s_ + dt : 0.0;
   }
 }
 
@@ -611,9 +644,8 @@ core::GripperState SimGripper::ReadState() const {
   const SimRobot::Joint& a = *robot_->fingers_[0];
   const SimRobot::Joint& b = *robot_->fingers_[1];
   s.width_m = mb.getJointPos(a.link) + mb.getJointPos(b.link);
-  const double speed = std::abs(mb.getJointVel(a.link)) + std::abs(mb.getJointVel(b.link));
   if (mode_ == Mode::kMove) {
-    s.is_moving = std::abs(s.width_m - target_width_m_) > 5e-4 || speed > kFingerStallSpeedMps;
+    s.is_moving = std::abs(s.width_m - target_width_m_) > 5e-4 || filtered_speed_mps_ > kFingerStallSpeedMps;
     return s;
   }
   s.is_moving = stalled_s_ < kGraspSettleS;

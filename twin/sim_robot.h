@@ -17,6 +17,7 @@
 #include "twin/twin_config.h"
 
 class btMultiBody;
+class btMultiBodyGearConstraint;
 class btMultiBodyJointMotor;
 class btMultiBodyJointLimitConstraint;
 class btMultiBodyLinkCollider;
@@ -56,6 +57,7 @@ class SimGripper final : public core::GripperPort {
   double speed_mps_ = 0.1;
   double force_n_ = 0.0;
   double stalled_s_ = 0.0;  // how long the fingers have been stopped while grasping
+  double filtered_speed_mps_ = 0.0;  // sum of the fingers' speeds, low-passed
 };
 
 /// The arm + gripper in the twin. Implements core::RobotPort for the arm joints.
@@ -125,6 +127,7 @@ class SimRobot final : public core::RobotPort, public PhysicsListener {
   btMultiBody* multibody_ = nullptr;  // owned through multibody_owner_
   std::unique_ptr<btMultiBody> multibody_owner_;
   std::vector<std::unique_ptr<Joint>> joints_;  // every movable joint
+  std::vector<std::unique_ptr<btMultiBodyGearConstraint>> gears_;  // URDF mimic couplings
   std::vector<Joint*> arm_;
   std::vector<Joint*> fingers_;
   std::vector<std::string> arm_names_;

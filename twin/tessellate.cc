@@ -1,3 +1,5 @@
+#include "twin/shape.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -6,8 +8,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include "twin/shape.h"
 
 namespace vfas::twin {
 namespace {
@@ -24,8 +24,7 @@ struct ProfilePoint {
 void ThrowUnlessPositive(const char* shape, const char* field, double value) {
   if (!(std::isfinite(value) && value > 0.0)) {
     std::ostringstream s;
-    s << "Tessellate(" << shape << "): " << field << " must be finite and positive, got "
-      << value;
+    s << "Tessellate(" << shape << "): " << field << " must be finite and positive, got " << value;
     throw std::invalid_argument(s.str());
   }
 }

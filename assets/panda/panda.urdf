@@ -480,33 +480,21 @@
       <material name="panda_dark_grey"/>
     </visual>
     <visual name="camera_bracket">
-      <origin xyz="0.039 0 0.0225" rpy="0 0 0"/>
+      <origin xyz="-0.039 0 0.0225" rpy="0 0 0"/>
       <geometry><box size="0.0135 0.03 0.025"/></geometry>
       <material name="panda_grey"/>
     </visual>
-    <collision name="capsule_0_cyl">
-      <origin xyz="0 0 0.04" rpy="-1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.04" length="0.1"/></geometry>
+    <!-- The hand's housing as it is, ending where the fingers come out (z = 0.0584), so an
+         object can sit between the fingers. FACTS.md's two hand capsules are a planning model:
+         the second one wraps the whole finger region, and the first reaches 2.2 cm past the
+         finger base; a physics shape must not fill the space a grasped object occupies. -->
+    <collision name="housing">
+      <origin xyz="0 0 0.0334" rpy="0 0 0"/>
+      <geometry><box size="0.065 0.18 0.05"/></geometry>
     </collision>
-    <collision name="capsule_0_end0">
-      <origin xyz="0 -0.05 0.04" rpy="0 0 0"/>
-      <geometry><sphere radius="0.04"/></geometry>
-    </collision>
-    <collision name="capsule_0_end1">
-      <origin xyz="0 0.05 0.04" rpy="0 0 0"/>
-      <geometry><sphere radius="0.04"/></geometry>
-    </collision>
-    <collision name="capsule_1_cyl">
-      <origin xyz="0 0 0.1" rpy="-1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.1"/></geometry>
-    </collision>
-    <collision name="capsule_1_end0">
-      <origin xyz="0 -0.05 0.1" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
-    </collision>
-    <collision name="capsule_1_end1">
-      <origin xyz="0 0.05 0.1" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
+    <collision name="flange_adapter">
+      <origin xyz="0 0 0.0042" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.0084"/></geometry>
     </collision>
     <inertial>
       <origin xyz="-0.01 0 0.03" rpy="0 0 0"/>
@@ -597,13 +585,16 @@
 
   <!-- ===== wrist camera: Intel RealSense D405 (42 x 42 x 23 mm) =====
     camera_link: centre of the camera body, REP-103 body axes (x along the view, y left, z up).
-    It sits on the hand's +x face (the face the fingers do not slide across), 0.065 m off the hand
-    axis and 0.035 m along hand z, its view tilted 20 degrees from hand +z toward the hand axis, so
-    that image "down" points at the fingers and the finger tips sit near the bottom of the image.
+    It sits on the hand's -x face (a face the fingers do not slide across; in the usual top-down
+    poses, e.g. the ready pose, the side toward the robot's base), 0.065 m off the hand axis and
+    0.035 m along hand z. Its view is tilted 20 degrees from hand +z toward the hand axis, i.e.
+    toward +x, so image "down" points at the fingers, the finger tips sit near the bottom of the
+    image, and the robot's own base stays out of view when the hand points down.
     camera_optical_frame: centre of the front glass, REP-103 optical axes (z forward, x right,
-    y down). In the hand frame its z axis is (-sin 20deg, 0, cos 20deg), x is +y of the hand and
-    y is (-cos 20deg, 0, -sin 20deg). Depth and colour share this one frame (the D405's RGB comes
-    from the same module; the 9 mm offset of its left imager is not modelled). -->
+    y down). In the hand frame its origin is (-0.0611, 0, 0.0458), its z axis (sin 20deg, 0,
+    cos 20deg), x axis -y of the hand, y axis (cos 20deg, 0, -sin 20deg). Depth and colour share
+    this one frame (the D405's RGB comes from the same module; the 9 mm offset of its left imager
+    is not modelled). -->
   <link name="camera_link">
     <visual name="body">
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -633,7 +624,7 @@
   <joint name="camera_joint" type="fixed">
     <parent link="panda_hand"/>
     <child link="camera_link"/>
-    <origin xyz="0.065 0 0.035" rpy="0 -1.2217304763960306 3.141592653589793"/>
+    <origin xyz="-0.065 0 0.035" rpy="0 -1.2217304763960306 0"/>
   </joint>
   <link name="camera_optical_frame"/>
   <joint name="camera_optical_joint" type="fixed">

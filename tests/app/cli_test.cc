@@ -17,7 +17,7 @@ struct Result {
   std::string output;  // stdout and stderr
 };
 
-Result Run(const std::string& args) {
+Result RunVfas(const std::string& args) {
   const std::string command = std::string(VFAS_CLI) + " " + args + " 2>&1";
   Result r;
   FILE* pipe = popen(command.c_str(), "r");
@@ -36,23 +36,23 @@ std::string WriteScenario(const std::string& name, const std::string& text) {
 }
 
 TEST(CliTest, VersionAndHelp) {
-  const Result version = Run("--version");
+  const Result version = RunVfas("--version");
   EXPECT_EQ(version.exit_code, 0);
   EXPECT_NE(version.output.find("vfas 0."), std::string::npos) << version.output;
-  const Result help = Run("--help");
+  const Result help = RunVfas("--help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.output.find("sim"), std::string::npos);
 }
 
 TEST(CliTest, MissingScenarioFileExitsWithTwo) {
-  const Result r = Run("sim /nonexistent/scenario.yaml");
+  const Result r = RunVfas("sim /nonexistent/scenario.yaml");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("/nonexistent/scenario.yaml"), std::string::npos) << r.output;
 }
 
 TEST(CliTest, UnknownKeyExitsWithTwoNamingFileLineAndKey) {
   const std::string path = WriteScenario("unknown_key", "duration_s: 1.0\nphysics:\n  time_stp_s: 0.001\n");
-  const Result r = Run("sim " + path);
+  const Result r = RunVfas("sim " + path);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find(path + ":3:"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("time_stp_s"), std::string::npos) << r.output;
@@ -62,21 +62,21 @@ TEST(CliTest, UnknownKeyExitsWithTwoNamingFileLineAndKey) {
 TEST(CliTest, ConfigurationTheTwinRejectsExitsWithTwo) {
   // joint 4 of the Panda cannot be positive
   const std::string path = WriteScenario("bad_q", "duration_s: 0.1\nrobot:\n  q_initial: [0, 0, 0, 0.5, 0, 1.5, 0.7]\n");
-  const Result r = Run("sim " + path);
+  const Result r = RunVfas("sim " + path);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("panda_joint4"), std::string::npos) << r.output;
   std::filesystem::remove(path);
 }
 
 TEST(CliTest, BadCommandLineExitsWithTwo) {
-  EXPECT_EQ(Run("sim").exit_code, 2);
-  EXPECT_EQ(Run("sim x.yaml --duration -3").exit_code, 2);
-  EXPECT_EQ(Run("fly").exit_code, 2);
+  EXPECT_EQ(RunVfas("sim").exit_code, 2);
+  EXPECT_EQ(RunVfas("sim x.yaml --duration -3").exit_code, 2);
+  EXPECT_EQ(RunVfas("fly").exit_code, 2);
 }
 
 TEST(CliTest, RunsTheDefaultScenarioAndWritesJson) {
   const auto json = std::filesystem::temp_directory_path() / ("cli_default_" + std::to_string(::getpid()) + ".json");
-  const Result r = Run("sim " + std::string(VFAS_SOURCE_DIR) + "/scenarios/default.yaml --duration 0.2 --seed 3 --json " + json.string());
+  const Result r = RunVfas("sim " + std::string(VFAS_SOURCE_DIR) + "/scenarios/default.yaml --duration 0.2 --seed 3 --json " + json.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(json);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
 #include <numbers>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -152,6 +154,18 @@ Eigen::AlignedBox3d MeshBounds(const TriangleMesh& mesh) {
   return box;
 }
 
+/// Volume enclosed by a closed mesh, positive when its triangles face outwards, m^3.
+double SignedVolume(const TriangleMesh& mesh) {
+  double six_volume = 0.0;
+  for (std::size_t t = 0; t < mesh.num_triangles(); ++t) {
+    const Vector3d a = mesh.vertices[mesh.indices[3 * t]].cast<double>();
+    const Vector3d b = mesh.vertices[mesh.indices[3 * t + 1]].cast<double>();
+    const Vector3d c = mesh.vertices[mesh.indices[3 * t + 2]].cast<double>();
+    six_volume += a.dot(b.cross(c));
+  }
+  return six_volume / 6.0;
+}
+
 Eigen::AlignedBox3d Box(const Vector3d& min_m, const Vector3d& max_m) {
   return Eigen::AlignedBox3d(min_m, max_m);
 }
@@ -195,23 +209,21 @@ class ObjectModelFilesTest : public ::testing::Test {
 /// An axis-aligned box from `lo` to `hi` in OBJ text, vertices numbered from `first` (1-based),
 /// faces counter-clockwise seen from outside.
 std::string ObjBox(const Vector3d& lo, const Vector3d& hi, int first) {
-  std::string text;
+  std::ostringstream text;
   for (int k = 0; k < 8; ++k) {
     // 0..3: bottom (0,0) (1,0) (1,1) (0,1); 4..7: the same on top
     const int i = k % 4;
-    const double x = (i == 1 || i == 2) ? hi.x() : lo.x();
-    const double y = (i >= 2) ? hi.y() : lo.y();
-    const double z = k >= 4 ? hi.z() : lo.z();
-    text += "v " + std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(z) + "\n";
+    text << "v " << ((i == 1 || i == 2) ? hi.x() : lo.x()) << " " << (i >= 2 ? hi.y() : lo.y())
+         << " " << (k >= 4 ? hi.z() : lo.z()) << "\n";
   }
   const int faces[6][4] = {{1, 4, 3, 2}, {5, 6, 7, 8}, {1, 2, 6, 5},
                            {4, 8, 7, 3}, {1, 5, 8, 4}, {2, 3, 7, 6}};
   for (const auto& face : faces) {
-    text += "f";
-    for (const int v : face) text += " " + std::to_string(first + v - 1);
-    text += "\n";
+    text << "f";
+    for (const int v : face) text << " " << first + v - 1;
+    text << "\n";
   }
-  return text;
+  return text.str();
 }
 
 /// A U: the outline (x, z) (0,0) (3,0) (3,2) (2,2) (2,1) (1,1) (1,2) (0,2) extruded over
@@ -219,26 +231,22 @@ std::string ObjBox(const Vector3d& lo, const Vector3d& hi, int first) {
 std::string ObjU() {
   const std::array<std::array<int, 2>, 8> outline = {
       {{0, 0}, {3, 0}, {3, 2}, {2, 2}, {2, 1}, {1, 1}, {1, 2}, {0, 2}}};
-  std::string text;
+  std::ostringstream text;
   for (int y = 0; y <= 1; ++y) {
-    for (const auto& [x, z] : outline) {
-      text += "v " + std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(z) + "\n";
-    }
+    for (const auto& [x, z] : outline) text << "v " << x << " " << y << " " << z << "\n";
   }
   // front (y = 0, seen from -y) and back (y = 1) faces: a triangulation of the outline
   const int front[6][3] = {{1, 2, 5}, {2, 3, 4}, {2, 4, 5}, {1, 5, 6}, {1, 6, 7}, {1, 7, 8}};
   for (const auto& t : front) {
-    text += "f " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) +
-            "\n";
-    text += "f " + std::to_string(t[0] + 8) + " " + std::to_string(t[2] + 8) + " " +
-            std::to_string(t[1] + 8) + "\n";
+    text << "f " << t[0] << " " << t[1] << " " << t[2] << "\n";
+    text << "f " << t[0] + 8 << " " << t[2] + 8 << " " << t[1] + 8 << "\n";
   }
+  // sides: one quad per outline edge i -> j
   for (int i = 1; i <= 8; ++i) {
     const int j = i % 8 + 1;
-    text += "f " + std::to_string(i) + " " + std::to_string(i + 8) + " " + std::to_string(j + 8) +
-            " " + std::to_string(j) + "\n";
+    text << "f " << i << " " << i + 8 << " " << j + 8 << " " << j << "\n";
   }
-  return text;
+  return text.str();
 }
 
 /// What the test expects of a catalogue object (FACTS.md §4).
@@ -307,9 +315,9 @@ TEST(ObjectModelTest, CatalogCollisionPartsAreConvexPrimitivesOrHulls) {
       ASSERT_NE(part.mesh, nullptr);
       EXPECT_GT(part.mesh->num_triangles(), 0u);
       EXPECT_EQ(part.mesh->normals.size(), part.mesh->vertices.size());
-      // a mesh part is its own convex hull: every vertex on or inside every face plane
-      const Vector3d centre = MeshBounds(*part.mesh).center();
-      EXPECT_TRUE(InsideConvexMesh(*part.mesh, centre, 1e-4));
+      // a closed mesh, facing outwards, that is its own convex hull
+      EXPECT_TRUE(InsideConvexMesh(*part.mesh, MeshBounds(*part.mesh).center(), 1e-4));
+      EXPECT_GT(SignedVolume(*part.mesh), 0.0);
     }
   }
 }
@@ -318,6 +326,7 @@ TEST(ObjectModelTest, MugHandleLetsAFingerThrough) {
   const ObjectModel mug = MakeCatalogObject("mug");
   const Eigen::AlignedBox3d box = Bounds(mug.collision);
   const double wall_x = -box.min().x();  // the cup's outer radius
+  // the opening runs 2.25 cm out from the wall and from z = 2.15 cm to 6.65 cm
   const Vector3d opening(wall_x + 0.0112, 0.0, 0.044);
   // a Panda finger, about 2 cm wide and 1 cm thick, passing along y through the handle:
   // upright (1 cm radial) and flat (2 cm radial)
@@ -355,6 +364,18 @@ TEST(ObjectModelTest, MugAndBowlAreEmptyInside) {
   }
 }
 
+TEST(ObjectModelTest, BowlRimCanBePinched) {
+  // fingertips (2 cm along the rim, 1 cm across) inside the flared wall and under the rim
+  // outside it, with the wall between them
+  const ObjectModel bowl = MakeCatalogObject("bowl");
+  EXPECT_TRUE(
+      PartsTouched(ProbeAt({0.060, 0.0, 0.045}, {0.005, 0.01, 0.005}), bowl.collision).empty());
+  EXPECT_TRUE(
+      PartsTouched(ProbeAt({0.077, 0.0, 0.030}, {0.005, 0.01, 0.005}), bowl.collision).empty());
+  EXPECT_FALSE(
+      PartsTouched(ProbeAt({0.0685, 0.0, 0.035}, {0.002, 0.01, 0.002}), bowl.collision).empty());
+}
+
 TEST(ObjectModelTest, UnknownCatalogNameListsTheKnownNames) {
   try {
     MakeCatalogObject("teapot");
@@ -390,8 +411,14 @@ TEST_F(ObjectModelFilesTest, DecomposesAUIntoPartsThatLeaveTheGapEmpty) {
   ASSERT_GE(parts.size(), 2u);
   EXPECT_LE(parts.size(), 16u);
   Eigen::AlignedBox3d covered;
-  for (const TriangleMesh& part : parts) covered.extend(MeshBounds(part));
+  double volume = 0.0;
+  for (const TriangleMesh& part : parts) {
+    covered.extend(MeshBounds(part));
+    EXPECT_GT(SignedVolume(part), 0.0);  // faces outwards
+    volume += SignedVolume(part);
+  }
   EXPECT_TRUE(BoxesNear(covered, u_box, 1e-6));
+  EXPECT_NEAR(volume, SignedVolume(u), 0.05 * SignedVolume(u));  // a tiling, no overlaps
   // no part reaches into the gap (x in (0.1, 0.2), z above 0.1)
   for (const Vector3d& p :
        {Vector3d(0.15, 0.05, 0.15), Vector3d(0.15, 0.05, 0.19), Vector3d(0.11, 0.05, 0.19),
@@ -419,7 +446,7 @@ TEST_F(ObjectModelFilesTest, DecompositionHonoursMaxParts) {
 }
 
 TEST(ObjectModelTest, DecomposesADenseTorusQuickly) {
-  // 128 x 64 quads: HACD alone would take minutes, the simplified mesh about a second
+  // 128 x 64 quads: far too many for HACD itself (~1 min); the simplified mesh takes ~1 s
   constexpr int kAround = 128, kAcross = 64;
   constexpr double kRadius = 0.05, kTube = 0.015;
   TriangleMesh torus;

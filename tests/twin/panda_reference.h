@@ -17,15 +17,19 @@ namespace vfas::test {
 /// Number of arm joints.
 inline constexpr int kPandaDof = 7;
 
-/// Joint limits of the arm (Franka FCI documentation, FACTS.md §3), joints 1..7.
-inline constexpr std::array<double, kPandaDof> kPandaQMin = {  ///< rad
-    -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973};
-inline constexpr std::array<double, kPandaDof> kPandaQMax = {  ///< rad
-    2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973};
-inline constexpr std::array<double, kPandaDof> kPandaQdMax = {  ///< rad/s
-    2.1750, 2.1750, 2.1750, 2.1750, 2.6100, 2.6100, 2.6100};
-inline constexpr std::array<double, kPandaDof> kPandaEffortMax = {  ///< N·m
-    87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0};
+// Joint limits of the arm (Franka FCI documentation, FACTS.md §3), joints 1..7.
+/// Lower position limits q_min (rad).
+inline constexpr std::array<double, kPandaDof> kPandaQMin = {-2.8973, -1.7628, -2.8973, -3.0718,
+                                                             -2.8973, -0.0175, -2.8973};
+/// Upper position limits q_max (rad).
+inline constexpr std::array<double, kPandaDof> kPandaQMax = {2.8973, 1.7628, 2.8973, -0.0698,
+                                                             2.8973, 3.7525, 2.8973};
+/// Velocity limits (rad/s).
+inline constexpr std::array<double, kPandaDof> kPandaQdMax = {2.1750, 2.1750, 2.1750, 2.1750,
+                                                              2.6100, 2.6100, 2.6100};
+/// Torque limits (N·m).
+inline constexpr std::array<double, kPandaDof> kPandaEffortMax = {87.0, 87.0, 87.0, 87.0,
+                                                                  12.0, 12.0, 12.0};
 
 /// Origin of one joint frame in its parent link's frame, URDF form: translation xyz, then
 /// rotation Rz(yaw)·Ry(pitch)·Rx(roll) (fixed-axis roll, pitch, yaw).
@@ -69,27 +73,33 @@ namespace internal {
 inline Eigen::Matrix3d RotX(double a_rad) {
   const double c = std::cos(a_rad), s = std::sin(a_rad);
   Eigen::Matrix3d r;
+  // clang-format off
   r << 1, 0, 0,
        0, c, -s,
        0, s, c;
+  // clang-format on
   return r;
 }
 
 inline Eigen::Matrix3d RotY(double a_rad) {
   const double c = std::cos(a_rad), s = std::sin(a_rad);
   Eigen::Matrix3d r;
+  // clang-format off
   r << c, 0, s,
        0, 1, 0,
        -s, 0, c;
+  // clang-format on
   return r;
 }
 
 inline Eigen::Matrix3d RotZ(double a_rad) {
   const double c = std::cos(a_rad), s = std::sin(a_rad);
   Eigen::Matrix3d r;
+  // clang-format off
   r << c, -s, 0,
        s, c, 0,
        0, 0, 1;
+  // clang-format on
   return r;
 }
 

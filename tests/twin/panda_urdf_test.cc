@@ -13,6 +13,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -66,9 +67,9 @@ Eigen::Vector3d ToEigen(const urdf::Vector3& v) { return {v.x, v.y, v.z}; }
 
 Eigen::Isometry3d ToEigen(const urdf::Pose& pose) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y,
-                                  pose.rotation.z)
-                   .toRotationMatrix();
+  t.linear() =
+      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+          .toRotationMatrix();
   t.translation() = ToEigen(pose.position);
   return t;
 }
@@ -125,10 +126,10 @@ TEST_F(PandaUrdfTest, HasTheExpectedLinksRootedAtTheBase) {
   std::set<std::string> names;
   for (const auto& [name, link] : model().links_) names.insert(name);
   const std::set<std::string> expected = {
-      "panda_link0", "panda_link1", "panda_link2",      "panda_link3",       "panda_link4",
-      "panda_link5", "panda_link6", "panda_link7",      "panda_link8",       "panda_hand",
-      "panda_leftfinger", "panda_rightfinger", "panda_hand_tcp", "camera_link",
-      "camera_optical_frame"};
+      "panda_link0",    "panda_link1", "panda_link2",         "panda_link3",
+      "panda_link4",    "panda_link5", "panda_link6",         "panda_link7",
+      "panda_link8",    "panda_hand",  "panda_leftfinger",    "panda_rightfinger",
+      "panda_hand_tcp", "camera_link", "camera_optical_frame"};
   EXPECT_EQ(names, expected);
 }
 
@@ -271,9 +272,11 @@ TEST_F(PandaUrdfTest, EveryInertiaIsPositiveDefiniteAndSatisfiesTriangleInequali
     const urdf::Inertial& in = *link->inertial;
     EXPECT_GT(in.mass, 0.0);
     Eigen::Matrix3d inertia;
+    // clang-format off
     inertia << in.ixx, in.ixy, in.ixz,
                in.ixy, in.iyy, in.iyz,
                in.ixz, in.iyz, in.izz;
+    // clang-format on
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(inertia);
     ASSERT_EQ(solver.info(), Eigen::Success);
     const Eigen::Vector3d principal = solver.eigenvalues();  // ascending
@@ -345,7 +348,6 @@ TEST_F(PandaUrdfTest, CollisionCapsulesMatchFactsAsCylinderPlusTwoEndSpheres) {
       {"panda_link5", {{0.06, 0.10, {0, 0, -0.26}, z}, {0.025, 0.14, {0, 0.08, -0.13}, z}}},
       {"panda_link6", {{0.05, 0.08, {0, 0, -0.03}, z}}},
       {"panda_link7", {{0.04, 0.14, {0, 0, 0.01}, z}, {0.03, 0.01, {0.06, 0, 0.082}, x}}},
-      {"panda_hand", {{0.04, 0.1, {0, 0, 0.04}, y}, {0.02, 0.1, {0, 0, 0.10}, y}}},
   };
   for (const LinkCapsules& lc : expected) {
     const urdf::Link& link = GetLink(lc.link);
@@ -354,6 +356,27 @@ TEST_F(PandaUrdfTest, CollisionCapsulesMatchFactsAsCylinderPlusTwoEndSpheres) {
     for (std::size_t n = 0; n < lc.capsules.size(); ++n) {
       ExpectCapsule(link, static_cast<int>(n), lc.capsules[n]);
     }
+  }
+}
+
+// Regression: FACTS.md's hand capsules fill the space between the fingers (one wraps the
+// finger region, the other reaches 2.2 cm past the finger base), which pushed every grasped
+// object out of the gripper. The hand's collision geometry must stay above the finger base.
+TEST_F(PandaUrdfTest, HandCollisionLeavesTheSpaceBetweenTheFingersFree) {
+  const urdf::Link& hand = GetLink("panda_hand");
+  ASSERT_FALSE(hand.collision_array.empty());
+  for (const auto& collision : hand.collision_array) {
+    SCOPED_TRACE(collision->name);
+    const Eigen::Vector3d centre = ToEigen(collision->origin.position);
+    double half_height = 0.0;
+    if (const auto box = std::dynamic_pointer_cast<urdf::Box>(collision->geometry)) {
+      half_height = 0.5 * box->dim.z;
+    } else if (const auto cylinder = std::dynamic_pointer_cast<urdf::Cylinder>(collision->geometry)) {
+      half_height = 0.5 * cylinder->length;  // the hand's cylinders stand along z
+    } else {
+      FAIL() << "unexpected geometry";
+    }
+    EXPECT_LE(centre.z() + half_height, kPandaFingerInHand.xyz_m[2] + 1e-9);
   }
 }
 
@@ -396,9 +419,8 @@ TEST_F(PandaUrdfTest, WristCameraLooksAlongTheHandAtTheFingers) {
   const Eigen::Isometry3d T_hand_optical =
       ToEigen(GetJoint("camera_joint").parent_to_joint_origin_transform) *
       ToEigen(GetJoint("camera_optical_joint").parent_to_joint_origin_transform);
-  const double axis_angle =
-      std::acos(std::clamp(T_hand_optical.linear().col(2).dot(Eigen::Vector3d::UnitZ()), -1.0,
-                           1.0));
+  const double axis_angle = std::acos(
+      std::clamp(T_hand_optical.linear().col(2).dot(Eigen::Vector3d::UnitZ()), -1.0, 1.0));
   EXPECT_LT(axis_angle, 30.0 * kDeg);
 
   constexpr double kHalfHorizontalFov = 0.5 * 87.0 * kDeg;
@@ -440,15 +462,15 @@ TEST_F(PandaUrdfTest, VisualsArePrimitivesWithColouredMaterials) {
     }
   }
   for (const char* name : {"panda_link0", "panda_link1", "panda_link2", "panda_link3",
-                           "panda_link4", "panda_link5", "panda_link6", "panda_link7",
-                           "panda_hand", "panda_leftfinger", "panda_rightfinger", "camera_link"}) {
+                           "panda_link4", "panda_link5", "panda_link6", "panda_link7", "panda_hand",
+                           "panda_leftfinger", "panda_rightfinger", "camera_link"}) {
     EXPECT_FALSE(GetLink(name).visual_array.empty()) << name << " has no visual";
   }
 }
 
 // Franka's published Denavit-Hartenberg table (Craig's convention: a_{i-1}, d_i, alpha_{i-1}),
 // a second parameterisation of the same chain, pins the hand-coded reference itself.
-TEST(PandaReferenceTest, AgreesWithFrankaDhTableAndKnownZeroPose) {
+TEST(PandaReferenceTest, AgreesWithFrankaDhTableAndKnownPoses) {
   struct Dh {
     double a_m, d_m, alpha_rad;
   };
@@ -472,7 +494,8 @@ TEST(PandaReferenceTest, AgreesWithFrankaDhTableAndKnownZeroPose) {
     for (int i = 0; i < 8; ++i) {
       const double theta = i < kPandaDof ? q[i] : 0.0;
       T = T * Eigen::AngleAxisd(dh[i].alpha_rad, Eigen::Vector3d::UnitX()) *
-          Eigen::Translation3d(dh[i].a_m, 0, 0) * Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ()) *
+          Eigen::Translation3d(dh[i].a_m, 0, 0) *
+          Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ()) *
           Eigen::Translation3d(0, 0, dh[i].d_m);
       const Eigen::Isometry3d& T_ref = i < kPandaDof ? poses.T_base_link[i] : poses.T_base_flange;
       EXPECT_LT((T.translation() - T_ref.translation()).norm(), 1e-12) << "frame " << i + 1;
@@ -483,10 +506,18 @@ TEST(PandaReferenceTest, AgreesWithFrankaDhTableAndKnownZeroPose) {
   // at q = 0 the arm stands straight up, the flange 0.926 m high and 0.088 m forward, facing down
   const PandaReferencePoses zero = CalcPandaReferencePoses(Eigen::Matrix<double, 7, 1>::Zero());
   EXPECT_LT((zero.T_base_flange.translation() - Eigen::Vector3d(0.088, 0, 0.926)).norm(), 1e-15);
-  EXPECT_TRUE(zero.T_base_flange.linear().isApprox(Eigen::Vector3d(1, -1, -1).asDiagonal().toDenseMatrix(),
-                                                   1e-15));
+  const Eigen::Matrix3d R_down = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  EXPECT_TRUE(zero.T_base_flange.linear().isApprox(R_down, 1e-15));
   EXPECT_LT((zero.T_base_tcp.translation() - Eigen::Vector3d(0.088, 0, 0.926 - 0.1034)).norm(),
             1e-15);
+
+  // Franka's "ready" pose puts the hand's TCP at about (0.307, 0, 0.487) m, pointing down
+  Eigen::Matrix<double, kPandaDof, 1> q_ready;
+  q_ready << 0, -std::numbers::pi / 4, 0, -3 * std::numbers::pi / 4, 0, kHalfPi,
+      std::numbers::pi / 4;
+  const PandaReferencePoses ready = CalcPandaReferencePoses(q_ready);
+  EXPECT_LT((ready.T_base_tcp.translation() - Eigen::Vector3d(0.307, 0, 0.487)).norm(), 1e-3);
+  EXPECT_TRUE(ready.T_base_tcp.linear().isApprox(R_down, 1e-12));
 }
 
 // kdl_parser's tree, chain panda_link0 -> panda_hand_tcp, against the hand-coded reference at
@@ -524,7 +555,7 @@ TEST_F(PandaUrdfTest, KdlForwardKinematicsMatchesReference) {
       KDL::Frame frame;
       ASSERT_GE(fk.JntToCart(q_kdl, frame, static_cast<int>(s) + 1), 0);
       const Eigen::Isometry3d T_kdl = ToEigen(frame);
-      const Eigen::Isometry3d& T_ref = s < 7   ? poses.T_base_link[s]
+      const Eigen::Isometry3d& T_ref = s < 7    ? poses.T_base_link[s]
                                        : s == 7 ? poses.T_base_flange
                                        : s == 8 ? poses.T_base_hand
                                                 : poses.T_base_tcp;

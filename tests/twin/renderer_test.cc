@@ -3,12 +3,13 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
-#include <regex>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "twin/egl_context.h"
 
 namespace vfas::twin {
 namespace {
@@ -234,9 +235,9 @@ TEST_F(RendererTest, BoxesShowTheirColoursWhereTheyAre) {
   EXPECT_GT(out_.color.at<cv::Vec3b>(v_blue, u_blue)[2], 240);
   EXPECT_NEAR(out_.depth.at<float>(v_red, u_red), 0.9, 1e-4);
   // between the boxes and in the corners: background, no depth
-  for (const auto& [u, v] : {NearestPixel(k, {0.0, 0.0, 1.0}), std::pair{0, 0},
-                             std::pair{k.width - 1, 0}, std::pair{0, k.height - 1},
-                             std::pair{k.width - 1, k.height - 1}}) {
+  for (const auto& [u, v] :
+       {NearestPixel(k, {0.0, 0.0, 1.0}), std::pair{0, 0}, std::pair{k.width - 1, 0},
+        std::pair{0, k.height - 1}, std::pair{k.width - 1, k.height - 1}}) {
     EXPECT_EQ(out_.color.at<cv::Vec3b>(v, u), background) << u << ", " << v;
     EXPECT_EQ(out_.depth.at<float>(v, u), 0.0f) << u << ", " << v;
     EXPECT_EQ(out_.cos_incidence.at<float>(v, u), 0.0f) << u << ", " << v;
@@ -342,9 +343,15 @@ TEST(RendererStandaloneTest, DescriptionNamesRendererAndPlatform) {
   EXPECT_EQ(description.substr(description.size() - suffix.size()), suffix);
 
   const Renderer automatic;
-  EXPECT_TRUE(std::regex_search(automatic.description(),
-                                std::regex(R"(. \[(surfaceless|device [0-9]+)\]$)")))
-      << automatic.description();
+  const std::string& chosen = automatic.description();
+  const std::size_t bracket = chosen.rfind(" [");
+  ASSERT_NE(bracket, std::string::npos) << chosen;
+  const std::string platform = chosen.substr(bracket);
+  EXPECT_TRUE(platform == suffix ||
+              (platform.size() > 10 && platform.starts_with(" [device ") &&
+               platform.ends_with("]") &&
+               platform.find_first_not_of("0123456789", 9) == platform.size() - 1))
+      << chosen;
 }
 
 TEST(RendererStandaloneTest, DevicePlatformRendersLikeSurfaceless) {
@@ -354,8 +361,7 @@ TEST(RendererStandaloneTest, DevicePlatformRendersLikeSurfaceless) {
   } catch (const std::runtime_error& e) {
     GTEST_SKIP() << "no EGL device here: " << e.what();
   }
-  EXPECT_NE(device->description().find(" [device 0]"), std::string::npos)
-      << device->description();
+  EXPECT_NE(device->description().find(" [device 0]"), std::string::npos) << device->description();
   Renderer surfaceless(RendererOptions{.platform = EglPlatform::kSurfaceless});
   CameraView view;
   view.intrinsics = TestIntrinsics();
@@ -430,11 +436,15 @@ TEST(RendererStandaloneTest, MisuseThrowsNamingTheValues) {
             std::string::npos);
   TriangleMesh mismatched = Tessellate(Shape::Sphere(0.1, Isometry3d::Identity()), 6);
   mismatched.normals.pop_back();
-  EXPECT_NE(message([&] { renderer.AddMesh(mismatched); }).find("normals for"),
-            std::string::npos);
+  EXPECT_NE(message([&] { renderer.AddMesh(mismatched); }).find("normals for"), std::string::npos);
   TriangleMesh out_of_range = Tessellate(Shape::Sphere(0.1, Isometry3d::Identity()), 6);
   out_of_range.indices[4] = 999;
   EXPECT_NE(message([&] { renderer.AddMesh(out_of_range); }).find("999"), std::string::npos);
+}
+
+TEST(EglErrorStringTest, NamesTheErrorAndItsHexCode) {
+  EXPECT_EQ(internal::EglErrorString(EGL_BAD_ALLOC), "EGL_BAD_ALLOC (0x3003)");
+  EXPECT_EQ(internal::EglErrorString(0x1234), "unknown EGL error (0x1234)");
 }
 
 TEST(ParseEglPlatformTest, ParsesNamesAndRejectsOthersNamingThem) {

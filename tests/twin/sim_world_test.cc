@@ -14,12 +14,13 @@ TEST(SimWorldTest, EveryCatalogueObjectRestsStillOnTheTable) {
   SimWorld world({});
   world.AddTable({});
   std::vector<SimObject*> objects;
-  double x = 0.15;
+  // two rows of four, 20 cm apart: no two objects touch
+  int i = 0;
   for (const std::string& name : CatalogObjectNames()) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.translation() = Eigen::Vector3d(x, 0.0, 0.0);
+    T.translation() = Eigen::Vector3d(0.2 + 0.2 * (i % 4), i < 4 ? -0.2 : 0.2, 0.0);
     objects.push_back(&world.AddObject(name, MakeCatalogObject(name), T));
-    x += 0.12;
+    ++i;
   }
   std::vector<Eigen::Isometry3d> start;
   for (SimObject* o : objects) start.push_back(o->T_world_object());

@@ -105,7 +105,8 @@ TEST(TessellateTest, SphereVerticesOnSurfaceWithRadialNormals) {
     }
   }
   const TriangleMesh fine = Tessellate(Shape::Sphere(r, Isometry3d::Identity()), 48);
-  EXPECT_NEAR(EnclosedVolume(fine), 4.0 / 3.0 * kPi * r * r * r, 0.02 * 4.0 / 3.0 * kPi * r * r * r);
+  EXPECT_NEAR(EnclosedVolume(fine), 4.0 / 3.0 * kPi * r * r * r,
+              0.02 * 4.0 / 3.0 * kPi * r * r * r);
 }
 
 TEST(TessellateTest, CylinderAlongZWithFlatCaps) {
@@ -143,8 +144,7 @@ TEST(TessellateTest, CapsuleIsCylinderWithHemisphericalEnds) {
   const double r = 0.03;
   for (const double length : {0.0, 0.12}) {
     for (const int segments : {3, 8, 48}) {
-      SCOPED_TRACE("length " + std::to_string(length) + " segments " +
-                   std::to_string(segments));
+      SCOPED_TRACE("length " + std::to_string(length) + " segments " + std::to_string(segments));
       const TriangleMesh mesh =
           Tessellate(Shape::Capsule(r, length, Isometry3d::Identity()), segments);
       ExpectWellFormedClosedConvex(mesh);
@@ -163,8 +163,8 @@ TEST(TessellateTest, CapsuleIsCylinderWithHemisphericalEnds) {
 }
 
 TEST(TessellateTest, MeshIsCopied) {
-  auto source = std::make_shared<TriangleMesh>(
-      Tessellate(Shape::Sphere(0.1, Isometry3d::Identity()), 6));
+  auto source =
+      std::make_shared<TriangleMesh>(Tessellate(Shape::Sphere(0.1, Isometry3d::Identity()), 6));
   const TriangleMesh copy = Tessellate(Shape::Mesh(source, Isometry3d::Identity()));
   EXPECT_EQ(copy.indices, source->indices);
   EXPECT_EQ(copy.vertices, source->vertices);
