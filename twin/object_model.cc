@@ -366,7 +366,7 @@ ObjectModel MakeMug() {
   // 4.5 cm (vertical) with rounded outer corners. The stated extents leave the handle only
   // 2.4 cm beyond the cup wall, bar included, so the cup's diameter and the handle's reach are
   // both set 1.5 mm (within tolerance) in favour of the opening.
-  constexpr double kOuterRadius = 0.04575, kHeight = 0.081, kWall = 0.0045;
+  constexpr double kOuterRadius = 0.04575, kHeight = 0.081, kWall = 0.0045, kWallFoot = 0.003;
   constexpr double kReach = 0.07275;                  // handle's outer face, x
   constexpr double kTop = 0.071, kBottom = 0.017;     // handle's outer faces, z
   constexpr double kCorner = 0.012;                   // outer corner radius of the D
@@ -379,8 +379,9 @@ ObjectModel MakeMug() {
   const double wall_half_width = kOuterRadius * std::tan(kPi / kRingParts);  // outer corners meet
   for (int k = 0; k < kRingParts; ++k) {
     const Matrix3d R = RotZ(2.0 * kPi * k / kRingParts);
-    parts.push_back(Shape::Box(Vector3d(0.5 * kWall, wall_half_width, 0.5 * kHeight),
-                               At(R, R * Vector3d(kOuterRadius - 0.5 * kWall, 0.0, 0.5 * kHeight)),
+    // the wall stands on the disc, 3 mm above the bottom face: only the disc touches the table
+    parts.push_back(Shape::Box(Vector3d(0.5 * kWall, wall_half_width, 0.5 * (kHeight - kWallFoot)),
+                               At(R, R * Vector3d(kOuterRadius - 0.5 * kWall, 0.0, 0.5 * (kHeight + kWallFoot))),
                                kColor));
   }
   // handle: the outline (x, z) of its outer faces, from inside the wall at the top round to

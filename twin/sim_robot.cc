@@ -145,7 +145,7 @@ struct SimRobot::Joint {
   bool prismatic = false;
   JointLimits limits;
   std::unique_ptr<btMultiBodyJointMotor> motor;
-  std::unique_ptr<btMultiBodyJointLimitConstraint> limit;
+  std::unique_ptr<btMultiBodyJointLimitConstraint> limit;  // null for unlimited joints
   Mode mode = Mode::kPosition;
   double q_target = 0.0;
   double qd_target = 0.0;
@@ -192,7 +192,7 @@ SimRobot::~SimRobot() {
   for (auto& g : gears_) bw.removeMultiBodyConstraint(g.get());
   for (auto& j : joints_) {
     bw.removeMultiBodyConstraint(j->motor.get());
-    bw.removeMultiBodyConstraint(j->limit.get());
+    if (j->limit) bw.removeMultiBodyConstraint(j->limit.get());
   }
   for (auto& c : collider_owners_) bw.removeCollisionObject(c.get());
   bw.removeMultiBody(multibody_);
@@ -470,7 +470,12 @@ void SimRobot::ResetState(const Eigen::VectorXd& q, double gripper_width_m) {
   gripper_.mode_ = SimGripper::Mode::kMove;
   gripper_.target_width_m_ = gripper_width_m;
   gripper_.stalled_s_ = 0.0;
-  UpdateKinematics();
+  // a teleport: move the colliders too (a physics step does that itself)
+  btAlignedObjectArray<btQuaternion> world_to_local;
+  btAlignedObjectArray<btVector3> local_origin;
+  multibody_->forwardKinematics(world_to_local, local_origin);
+  multibody_->updateCollisionObjectWorldTransforms(world_to_local, local_origin);
+  kinematics_stale_ = true;
 }
 
 core::JointState SimRobot::ReadState() const {
@@ -548,7 +553,7 @@ void SimRobot::BeforeStep(double /*t_s*/, double dt_s) {
 }
 
 void SimRobot::AfterStep(double /*t_s*/) {
-  UpdateKinematics();
+  kinematics_stale_ = true;  // the step moved the colliders; link poses are recomputed on demand
   // finger speed, low-passed: contact solving makes the instantaneous speed of a finger
   // squeezing an object jitter around zero
   const double dt = world_.time_step_s();
@@ -561,18 +566,21 @@ void SimRobot::AfterStep(double /*t_s*/) {
   }
 }
 
-void SimRobot::UpdateKinematics() {
+void SimRobot::UpdateKinematics() const {
   btAlignedObjectArray<btQuaternion> world_to_local;
   btAlignedObjectArray<btVector3> local_origin;
   multibody_->forwardKinematics(world_to_local, local_origin);
-  multibody_->updateCollisionObjectWorldTransforms(world_to_local, local_origin);
   T_world_bodies_[0] = ToEigen(multibody_->getBaseWorldTransform());
   for (int i = 0; i < multibody_->getNumLinks(); ++i) {
     T_world_bodies_[static_cast<size_t>(i + 1)] = ToEigen(multibody_->getLink(i).m_cachedWorldTransform);
   }
+  kinematics_stale_ = false;
 }
 
-Eigen::Isometry3d SimRobot::T_world_body(int body) const { return T_world_bodies_[static_cast<size_t>(body + 1)]; }
+Eigen::Isometry3d SimRobot::T_world_body(int body) const {
+  if (kinematics_stale_) UpdateKinematics();
+  return T_world_bodies_[static_cast<size_t>(body + 1)];
+}
 
 Eigen::Isometry3d SimRobot::T_world_link(const std::string& link) const {
   auto it = frames_.find(link);

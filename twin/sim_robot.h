@@ -118,7 +118,7 @@ class SimRobot final : public core::RobotPort, public PhysicsListener {
   };
 
   void Load(const RobotConfig& config);
-  void UpdateKinematics();
+  void UpdateKinematics() const;
   Eigen::Isometry3d T_world_body(int body) const;
   void SetFingerTargets(double width_m);
 
@@ -132,7 +132,9 @@ class SimRobot final : public core::RobotPort, public PhysicsListener {
   std::vector<Joint*> fingers_;
   std::vector<std::string> arm_names_;
   std::unordered_map<std::string, Frame> frames_;
-  std::vector<Eigen::Isometry3d> T_world_bodies_;  // cached after each step, index body + 1
+  // link (COM) poses, index body + 1, recomputed when a step or reset made them stale
+  mutable std::vector<Eigen::Isometry3d> T_world_bodies_;
+  mutable bool kinematics_stale_ = true;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> collider_owners_;
   std::vector<const btCollisionObject*> colliders_;
   std::unordered_map<const btCollisionObject*, std::string> collider_links_;

@@ -22,6 +22,11 @@ namespace {
 
 // Collision margin for a convex part: Bullet's default 4 cm would swallow a finger, so use a
 // few millimetres, and never more than a tenth of the part's smallest dimension.
+// Below these speeds for 2 s an object falls asleep. Far below Bullet's defaults (0.8 m/s,
+// 1 rad/s), which would put a slowly carried or turning object to sleep.
+constexpr double kSleepLinearSpeedMps = 0.002;
+constexpr double kSleepAngularSpeedRadps = 0.01;
+
 double MarginFor(double smallest_dimension_m) {
   return std::clamp(0.1 * smallest_dimension_m, 0.0002, 0.002);
 }
@@ -305,7 +310,9 @@ SimObject& SimWorld::AddObject(const std::string& name, ObjectModel model,
   info.m_spinningFriction = model.rolling_friction;
   info.m_restitution = model.restitution;
   auto body = std::make_unique<btRigidBody>(info);
-  body->setActivationState(DISABLE_DEACTIVATION);
+  // An object that has rested for 2 s sleeps (leaves the solver) until something moving touches
+  // it: the robot, a human hand, a turntable (Bullet wakes what active or kinematic bodies touch).
+  body->setSleepingThresholds(kSleepLinearSpeedMps, kSleepAngularSpeedRadps);
   dynamics_world_->addRigidBody(body.get(), kGroupObject,
                                 kGroupStatic | kGroupRobot | kGroupObject | kGroupHuman);
 

@@ -20,7 +20,7 @@ namespace vfas::twin {
 struct PhysicsConfig {
   double time_step_s = 0.001;                             ///< 1 kHz
   Eigen::Vector3d gravity_mps2 = {0.0, 0.0, -9.81};       ///< in the world frame
-  int solver_iterations = 50;
+  int solver_iterations = 30;
 };
 
 /// A static table: a box whose top face centre is `top_center_m` (world frame, z up).

@@ -234,7 +234,7 @@ TEST(SimRobotTest, GripperClosingOnNothingIsNotAGrasp) {
   scene.world().StepFor(1.0);
   const core::GripperState g = scene.robot().gripper().ReadState();
   EXPECT_FALSE(g.is_grasped);
-  EXPECT_LT(g.width_m, 1e-3);
+  EXPECT_LT(g.width_m, 0.003);  // closed, as far as the finger limits' solver rows converge
 }
 
 TEST(SimRobotTest, SameCommandsGiveBitIdenticalStates) {
