@@ -14,7 +14,7 @@ duration_s: 9.0        # simulated seconds: the trajectory (8 s) and 1 s to sett
 physics:
   time_step_s: 0.001   # 1 kHz, the Panda's control rate
   gravity_mps2: [0.0, 0.0, -9.81]
-  solver_iterations: 50
+  solver_iterations: 30
 
 robot:
   # urdf: assets/panda/panda.urdf   # default; relative paths: the YAML's directory, then the source tree

@@ -70,7 +70,7 @@ TEST(ScenarioTest, DefaultScenarioLoads) {
   EXPECT_DOUBLE_EQ(s.duration_s, 9.0);
   EXPECT_DOUBLE_EQ(s.physics.time_step_s, 0.001);
   EXPECT_DOUBLE_EQ(s.physics.gravity_mps2.z(), -9.81);
-  EXPECT_EQ(s.physics.solver_iterations, 50);
+  EXPECT_EQ(s.physics.solver_iterations, 30);
 
   EXPECT_EQ(s.robot.urdf_path, VFAS_SOURCE_DIR "/assets/panda/panda.urdf");
   EXPECT_TRUE(s.robot.T_world_base.isApprox(Eigen::Isometry3d::Identity()));
