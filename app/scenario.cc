@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <filesystem>
+#include <numbers>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -39,6 +40,9 @@ constexpr Interval kImageSize = Interval::Closed(16, 4096);
 constexpr Interval kFieldOfView = Interval::Open(0.0, 170.0);
 constexpr Interval kFrameRate = Interval::OpenClosed(0.0, 1000.0);
 constexpr Interval kColorComponent = Interval::Closed(0.0, 1.0);
+// streams of DeriveSeed
+constexpr std::uint64_t kTurntableSeedStream = 1;
+constexpr std::uint64_t kHumanSeedStream = 2;
 constexpr std::size_t kUnbounded = std::numeric_limits<std::size_t>::max();
 
 constexpr char kDefaultUrdfPath[] = VFAS_SOURCE_DIR "/assets/panda/panda.urdf";
@@ -339,11 +343,91 @@ OutputConfig ReadOutput(const YamlValue& value) {
   return config;
 }
 
+humansim::TurntableDirection ReadDirection(const YamlValue& value) {
+  const std::string text = value.AsString();
+  if (text == "random") return humansim::TurntableDirection::kRandom;
+  if (text == "ccw") return humansim::TurntableDirection::kCounterClockwise;
+  if (text == "cw") return humansim::TurntableDirection::kClockwise;
+  value.Fail("unknown direction " + Quote(text) + " (known: random, ccw, cw)");
+}
+
+// Index of the object called `name`, or a failure at `where`.
+std::size_t FindObject(const std::vector<twin::ObjectConfig>& objects, const std::string& name,
+                       const YamlValue& where) {
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    if (objects[i].name == name) return i;
+  }
+  std::vector<std::string> names;
+  for (const auto& o : objects) names.push_back(o.name);
+  where.Fail("no object named " + Quote(name) + " (objects: " + (names.empty() ? "none" : Join(names)) + ")");
+}
+
+// `turntable`; places each rider on the disc (its object keeps its configured orientation).
+TurntableSpec ReadTurntable(const YamlValue& value, std::vector<twin::ObjectConfig>& objects) {
+  const YamlMap map(value, {"disc_top_center_m", "disc_radius_m", "disc_height_m", "base_radius_m",
+                            "base_height_m", "friction", "angular_speed_radps",
+                            "angular_acceleration_radps2", "start_time_s", "direction", "goal_deg",
+                            "riders"});
+  TurntableSpec spec;
+  humansim::TurntableConfig& c = spec.config;
+  if (const auto v = map.Find("disc_top_center_m")) c.disc_top_center_m = ReadVector3(*v);
+  if (const auto v = map.Find("disc_radius_m")) c.disc_radius_m = v->AsDouble(Interval::OpenClosed(0.0, 2.0));
+  if (const auto v = map.Find("disc_height_m")) c.disc_height_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
+  if (const auto v = map.Find("base_radius_m")) c.base_radius_m = v->AsDouble(Interval::Closed(0.0, 2.0));
+  if (const auto v = map.Find("base_height_m")) c.base_height_m = v->AsDouble(Interval::Closed(0.0, 2.0));
+  if (const auto v = map.Find("friction")) c.friction = v->AsDouble(kFriction);
+  if (const auto v = map.Find("angular_speed_radps")) c.angular_speed_radps = v->AsDouble(Interval::OpenClosed(0.0, 20.0));
+  if (const auto v = map.Find("angular_acceleration_radps2")) {
+    c.angular_acceleration_radps2 = v->AsDouble(Interval::OpenClosed(0.0, 1000.0));
+  }
+  if (const auto v = map.Find("start_time_s")) c.start_time_s = v->AsDouble(Interval::AtLeast(0.0));
+  if (const auto v = map.Find("direction")) c.direction = ReadDirection(*v);
+  if (const auto v = map.Find("goal_deg")) {
+    const std::vector<double> goal = v->AsDoubles(2, Interval::OpenClosed(0.0, 3600.0));
+    if (goal[0] > goal[1]) v->Fail("goal_deg is [min, max]: min must not exceed max");
+    c.goal_min_deg = goal[0];
+    c.goal_max_deg = goal[1];
+  }
+  if (const auto v = map.Find("riders")) {
+    for (const YamlValue& element : v->AsSequence()) {
+      const YamlMap rider_map(element, {"object", "radius_m", "azimuth_deg"});
+      TurntableRider rider;
+      const YamlValue object_name = rider_map.Get("object");
+      rider.object = ReadNonEmptyString(object_name);
+      twin::ObjectConfig& object = objects[FindObject(objects, rider.object, object_name)];
+      if (const auto r = rider_map.Find("radius_m")) rider.radius_m = r->AsDouble(Interval::Closed(0.0, 2.0));
+      if (const auto a = rider_map.Find("azimuth_deg")) rider.azimuth_rad = a->AsDouble(Interval::Closed(-360.0, 360.0)) * std::numbers::pi / 180.0;
+      if (rider.radius_m > c.disc_radius_m) {
+        rider_map.value().Fail("radius_m " + internal::FormatNumber(rider.radius_m) +
+                               " is off the disc (disc_radius_m " + internal::FormatNumber(c.disc_radius_m) + ")");
+      }
+      object.T_world_object.translation() =
+          c.disc_top_center_m + rider.radius_m * Eigen::Vector3d(std::cos(rider.azimuth_rad),
+                                                                 std::sin(rider.azimuth_rad), 0.0);
+      spec.riders.push_back(rider);
+    }
+  }
+  return spec;
+}
+
+JudgeSpec ReadJudge(const YamlValue& value, const std::vector<twin::ObjectConfig>& objects) {
+  const YamlMap map(value, {"target", "timeout_s", "start_time_s", "hold_s"});
+  JudgeSpec spec;
+  const YamlValue target = map.Get("target");
+  spec.target = ReadNonEmptyString(target);
+  FindObject(objects, spec.target, target);
+  if (const auto v = map.Find("timeout_s")) spec.config.timeout_s = v->AsDouble(Interval::OpenClosed(0.0, 3600.0));
+  if (const auto v = map.Find("start_time_s")) spec.config.start_time_s = v->AsDouble(Interval::AtLeast(0.0));
+  if (const auto v = map.Find("hold_s")) spec.config.hold_s = v->AsDouble(Interval::OpenClosed(0.0, 60.0));
+  return spec;
+}
+
 // The whole document; `default_name` is used when it has no `name`.
 Scenario ReadScenario(const YamlValue& root, const std::string& default_name,
                       const SearchDirs& search_dirs) {
   const YamlMap map(root, {"name", "seed", "duration_s", "physics", "robot", "table", "objects",
-                           "wrist_camera", "view_camera", "render", "trajectory", "output"});
+                           "wrist_camera", "view_camera", "render", "trajectory", "turntable",
+                           "judge", "output"});
   Scenario scenario;
   scenario.name = default_name;
   scenario.robot = DefaultRobot();
@@ -360,6 +444,11 @@ Scenario ReadScenario(const YamlValue& root, const std::string& default_name,
   if (const auto v = map.Find("trajectory")) {
     scenario.trajectory = ReadTrajectory(*v, scenario.robot.q_initial.size());
   }
+  if (const auto v = map.Find("turntable")) {
+    scenario.turntable = ReadTurntable(*v, scenario.objects);
+    scenario.turntable->config.seed = DeriveSeed(scenario.seed, kTurntableSeedStream);
+  }
+  if (const auto v = map.Find("judge")) scenario.judge = ReadJudge(*v, scenario.objects);
   if (const auto v = map.Find("output")) scenario.output = ReadOutput(*v);
   return scenario;
 }
@@ -391,6 +480,13 @@ std::string ReadScenarioFile(const std::string& path) {
 }
 
 }  // namespace
+
+std::uint64_t DeriveSeed(std::uint64_t scenario_seed, std::uint64_t stream) {
+  std::uint64_t z = scenario_seed + 0x9E3779B97F4A7C15ull * (stream + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
 
 Scenario LoadScenario(const std::string& path) {
   const std::string text = ReadScenarioFile(path);

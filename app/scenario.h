@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "humansim/judge.h"
+#include "humansim/turntable.h"
 #include "twin/twin_config.h"
 
 namespace vfas::app {
@@ -38,6 +40,25 @@ struct OutputConfig {
   double video_fps = 30.0;             ///< frame rate of --video and --frames
 };
 
+/// An object that stands on the turntable at the start, placed by polar coordinates on the disc.
+struct TurntableRider {
+  std::string object;         ///< name of an entry of Scenario::objects
+  double radius_m = 0.10;     ///< from the disc's axis (the paper: 0.06, 0.10, 0.14)
+  double azimuth_rad = 0.0;   ///< around the axis, from world +x
+};
+
+/// A turntable in the scene and the objects riding it.
+struct TurntableSpec {
+  humansim::TurntableConfig config;  ///< its seed is derived from the scenario's
+  std::vector<TurntableRider> riders;
+};
+
+/// Who the judge watches and how.
+struct JudgeSpec {
+  std::string target;              ///< name of the object the episode is about
+  humansim::JudgeConfig config;
+};
+
 /// Everything one `vfas sim` episode needs.
 struct Scenario {
   std::string source_path;             ///< the YAML file it came from ("" when built in code)
@@ -52,8 +73,14 @@ struct Scenario {
   twin::ViewCameraConfig view_camera;
   twin::RenderConfig render;
   JointTrajectory trajectory;
+  std::optional<TurntableSpec> turntable;
+  std::optional<JudgeSpec> judge;
   OutputConfig output;
 };
+
+/// A seed for one consumer (`stream`) of a scenario's randomness, derived from the scenario
+/// seed so that every consumer is independent and reproducible (SplitMix64).
+std::uint64_t DeriveSeed(std::uint64_t scenario_seed, std::uint64_t stream);
 
 /// Loads and validates a scenario. Relative paths inside it (robot.urdf, object meshes) are
 /// resolved against the YAML file's directory, then against the project's source tree

@@ -13,6 +13,8 @@
 
 #include "app/joint_script.h"
 #include "app/video.h"
+#include "humansim/judge.h"
+#include "humansim/turntable.h"
 #include "twin/sim_camera.h"
 #include "twin/twin_scene.h"
 
@@ -24,6 +26,26 @@ nlohmann::json PoseJson(const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.rotation());
   const Eigen::Vector3d p = T.translation();
   return {{"xyz", {p.x(), p.y(), p.z()}}, {"quat_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
+}
+
+nlohmann::json JudgeJson(const humansim::JudgeResult& r) {
+  nlohmann::json j = {{"outcome", r.outcome_name},
+                      {"start_time_s", r.start_time_s},
+                      {"end_time_s", r.end_time_s},
+                      {"total_time_s", r.total_time_s},
+                      {"object_was_held", r.object_was_held}};
+  j["time_to_grasp_s"] = r.time_to_grasp_s ? nlohmann::json(*r.time_to_grasp_s) : nlohmann::json();
+  j["time_to_success_s"] = r.time_to_success_s ? nlohmann::json(*r.time_to_success_s) : nlohmann::json();
+  if (!r.failure_detail.empty()) {
+    const Eigen::Vector3d& p = r.failure_point_world_m;
+    j["failure"] = {{"detail", r.failure_detail},
+                    {"robot_link", r.failure_robot_link},
+                    {"other_body", r.failure_other_body},
+                    {"point_world_m", {p.x(), p.y(), p.z()}},
+                    {"force_n", r.failure_force_n}};
+  }
+  j["max_human_contact_force_n"] = r.max_human_contact_force_n;
+  return j;
 }
 
 std::vector<double> ToStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
@@ -62,6 +84,20 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
   twin::SimRobot& robot = scene.robot();
   JointScriptPlayer player(scenario.trajectory, robot, robot.gripper());
   world.AddListener(&player);
+  std::unique_ptr<humansim::Turntable> turntable;
+  if (scenario.turntable) turntable = std::make_unique<humansim::Turntable>(world, scenario.turntable->config);
+  std::unique_ptr<humansim::EpisodeJudge> judge;
+  if (scenario.judge) {
+    std::vector<const btCollisionObject*> supports;
+    if (world.table()) supports.push_back(world.table());
+    if (turntable) {
+      supports.push_back(turntable->disc());
+      if (turntable->base()) supports.push_back(turntable->base());
+    }
+    judge = std::make_unique<humansim::EpisodeJudge>(world, robot, *world.FindObject(scenario.judge->target),
+                                                     supports, std::vector<const btCollisionObject*>{},
+                                                     scenario.judge->config);
+  }
 
   std::unique_ptr<twin::SceneRenderer> renderer;
   std::unique_ptr<twin::SimWristCamera> wrist;
@@ -131,6 +167,10 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
   summary["objects"] = objects;
   summary["frames"] = frames;
   if (renderer) summary["renderer"] = renderer->description();
+  if (judge) summary["judge"] = JudgeJson(judge->result());
+  if (turntable) {
+    summary["turntable"] = {{"angle_rad", turntable->angle_rad()}, {"goal_angle_rad", turntable->goal_angle_rad()}};
+  }
   if (video) summary["video"] = options.video_path;
   if (!options.json_path.empty()) {
     std::ofstream out(options.json_path);
