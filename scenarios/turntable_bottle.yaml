@@ -1,0 +1,28 @@
+# The paper's moving-object experiment: a bottle riding a turntable at radius 10 cm
+# (ω = 2π/10 rad/s, so 6.3 cm/s), starting 1 s in, in a random direction, stopping at a random
+# goal 60°–120° away. The robot holds still above the disc here; `vfas run` closes the loop.
+# The campaign scenarios/campaigns/turntable.yaml varies the object and the radius (6, 10, 14 cm).
+name: turntable_bottle
+seed: 1
+duration_s: 10.0
+
+robot:
+  # over the disc's centre, the wrist camera about 0.3 m above it
+  q_initial: [0.0, 0.05, 0.0, -2.2, 0.0, 2.25, 0.785]
+
+objects:
+  - {name: bottle, model: bottle, pose: {xyz: [0.0, 0.0, 0.0]}}   # placed by turntable.riders
+
+turntable:
+  disc_top_center_m: [0.55, 0.0, 0.05]
+  disc_radius_m: 0.2
+  angular_speed_radps: 0.6283185307179586   # 2π/10
+  start_time_s: 1.0
+  direction: random
+  goal_deg: [60.0, 120.0]
+  riders:
+    - {object: bottle, radius_m: 0.10, azimuth_deg: 180.0}
+
+judge:
+  target: bottle
+  timeout_s: 20.0
