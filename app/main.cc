@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "app/process_memory.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
 
@@ -44,6 +45,7 @@ int RunSimCommand(const std::string& scenario_path, const vfas::app::SimOptions&
 }  // namespace
 
 int main(int argc, char** argv) {
+  vfas::app::KeepFreedMemoryInProcess();
   CLI::App app{"vfas: closed-loop grasping and human-to-robot handover (VFAS-Grasp) on a Panda digital twin"};
   app.set_version_flag("--version", std::string("vfas ") + VFAS_VERSION);
   app.require_subcommand(1);

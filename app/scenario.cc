@@ -7,12 +7,14 @@
 #include <numbers>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
 #include <Eigen/Geometry>
 
 #include "app/yaml_reader.h"
+#include "humansim/participant.h"
 #include "twin/object_model.h"
 #include "twin/renderer.h"
 
@@ -40,9 +42,6 @@ constexpr Interval kImageSize = Interval::Closed(16, 4096);
 constexpr Interval kFieldOfView = Interval::Open(0.0, 170.0);
 constexpr Interval kFrameRate = Interval::OpenClosed(0.0, 1000.0);
 constexpr Interval kColorComponent = Interval::Closed(0.0, 1.0);
-// streams of DeriveSeed
-constexpr std::uint64_t kTurntableSeedStream = 1;
-constexpr std::uint64_t kHumanSeedStream = 2;
 constexpr std::size_t kUnbounded = std::numeric_limits<std::size_t>::max();
 
 constexpr char kDefaultUrdfPath[] = VFAS_SOURCE_DIR "/assets/panda/panda.urdf";
@@ -410,6 +409,29 @@ TurntableSpec ReadTurntable(const YamlValue& value, std::vector<twin::ObjectConf
   return spec;
 }
 
+HumanSpec ReadHuman(const YamlValue& value, const std::vector<twin::ObjectConfig>& objects) {
+  const YamlMap map(value, {"participant", "object", "toward_human"});
+  HumanSpec spec;
+  if (const auto v = map.Find("participant")) {
+    spec.participant = v->AsString();
+    std::vector<std::string> names;
+    for (const auto& p : humansim::StudyParticipants()) names.push_back(p.name);
+    if (std::find(names.begin(), names.end(), spec.participant) == names.end()) {
+      v->Fail("unknown participant " + Quote(spec.participant) + " (known: " + Join(names) + ")");
+    }
+  }
+  const YamlValue object = map.Get("object");
+  spec.object = ReadNonEmptyString(object);
+  FindObject(objects, spec.object, object);
+  if (const auto v = map.Find("toward_human")) {
+    spec.u_world_human = ReadVector3(*v);
+    if (Eigen::Vector2d(spec.u_world_human.x(), spec.u_world_human.y()).norm() < 1e-6) {
+      v->Fail("toward_human needs a horizontal component");
+    }
+  }
+  return spec;
+}
+
 JudgeSpec ReadJudge(const YamlValue& value, const std::vector<twin::ObjectConfig>& objects) {
   const YamlMap map(value, {"target", "timeout_s", "start_time_s", "hold_s"});
   JudgeSpec spec;
@@ -427,7 +449,7 @@ Scenario ReadScenario(const YamlValue& root, const std::string& default_name,
                       const SearchDirs& search_dirs) {
   const YamlMap map(root, {"name", "seed", "duration_s", "physics", "robot", "table", "objects",
                            "wrist_camera", "view_camera", "render", "trajectory", "turntable",
-                           "judge", "output"});
+                           "human", "judge", "output"});
   Scenario scenario;
   scenario.name = default_name;
   scenario.robot = DefaultRobot();
@@ -448,14 +470,69 @@ Scenario ReadScenario(const YamlValue& root, const std::string& default_name,
     scenario.turntable = ReadTurntable(*v, scenario.objects);
     scenario.turntable->config.seed = DeriveSeed(scenario.seed, kTurntableSeedStream);
   }
+  if (const auto v = map.Find("human")) scenario.human = ReadHuman(*v, scenario.objects);
   if (const auto v = map.Find("judge")) scenario.judge = ReadJudge(*v, scenario.objects);
   if (const auto v = map.Find("output")) scenario.output = ReadOutput(*v);
   return scenario;
 }
 
+// Replaces the node at `o.key_path` under `root`.
+void ApplyOverride(YAML::Node root, const ScenarioOverride& o, const std::string& source_name) {
+  auto fail = [&](const std::string& problem) {
+    throw ScenarioError(source_name + ": override " + Quote(o.key_path) + ": " + problem);
+  };
+  // (path text) -> steps: a map key, optionally followed by [index]
+  std::vector<std::pair<std::string, std::optional<std::size_t>>> steps;
+  std::stringstream path(o.key_path);
+  for (std::string part; std::getline(path, part, '.');) {
+    std::optional<std::size_t> index;
+    if (const auto open = part.find('['); open != std::string::npos) {
+      if (part.back() != ']') fail("malformed index in " + Quote(part));
+      const std::string digits = part.substr(open + 1, part.size() - open - 2);
+      if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) {
+        fail("malformed index in " + Quote(part));
+      }
+      index = std::stoul(digits);
+      part = part.substr(0, open);
+    }
+    if (part.empty()) fail("empty key");
+    steps.emplace_back(part, index);
+  }
+  if (steps.empty()) fail("empty key path");
+  YAML::Node value;
+  try {
+    value = YAML::Load(o.yaml_value);
+  } catch (const YAML::Exception& e) {
+    fail("malformed value " + Quote(o.yaml_value) + ": " + e.msg);
+  }
+  // walk with references into the document, creating missing map keys
+  YAML::Node node = root;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const auto& [key, index] = steps[i];
+    const bool last = i + 1 == steps.size();
+    if (!node.IsMap() && !node.IsNull()) fail(Quote(key) + " is not inside a map");
+    if (last && !index) {
+      node[key] = value;
+      return;
+    }
+    YAML::Node child = node[key];
+    if (index) {
+      if (!child.IsSequence() || *index >= child.size()) fail(Quote(key) + " has no element " + std::to_string(*index));
+      if (last) {
+        child[*index] = value;
+        return;
+      }
+      node.reset(child[*index]);
+    } else {
+      node.reset(child);
+    }
+  }
+}
+
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source_name,
-                       const fs::path& base_dir) {
+                       const fs::path& base_dir, const std::vector<ScenarioOverride>& overrides = {}) {
   const YAML::Node root = internal::ParseYaml(yaml_text, source_name);
+  for (const ScenarioOverride& o : overrides) ApplyOverride(root, o, source_name);
   return ReadScenario(YamlValue(root, source_name), fs::path(source_name).stem().string(),
                       {base_dir, fs::path(VFAS_SOURCE_DIR)});
 }
@@ -488,10 +565,12 @@ std::uint64_t DeriveSeed(std::uint64_t scenario_seed, std::uint64_t stream) {
   return z ^ (z >> 31);
 }
 
-Scenario LoadScenario(const std::string& path) {
+Scenario LoadScenario(const std::string& path) { return LoadScenario(path, {}); }
+
+Scenario LoadScenario(const std::string& path, const std::vector<ScenarioOverride>& overrides) {
   const std::string text = ReadScenarioFile(path);
   const fs::path absolute = fs::absolute(path).lexically_normal();
-  Scenario scenario = ParseScenario(text, path, absolute.parent_path());
+  Scenario scenario = ParseScenario(text, path, absolute.parent_path(), overrides);
   scenario.source_path = absolute.string();
   return scenario;
 }

@@ -53,6 +53,16 @@ struct TurntableSpec {
   std::vector<TurntableRider> riders;
 };
 
+/// A study participant handing an object to the robot (humansim). The episode is drawn from
+/// the participant's profile and a seed derived from the scenario's; the hand takes the object
+/// at the start (the object's configured pose is ignored).
+struct HumanSpec {
+  std::string participant = "p1";   ///< a study preset, humansim::StudyParticipants()
+  std::string object;               ///< name of an entry of Scenario::objects
+  /// Horizontal direction from the gripper to the person, world frame.
+  Eigen::Vector3d u_world_human = Eigen::Vector3d::UnitX();
+};
+
 /// Who the judge watches and how.
 struct JudgeSpec {
   std::string target;              ///< name of the object the episode is about
@@ -74,6 +84,7 @@ struct Scenario {
   twin::RenderConfig render;
   JointTrajectory trajectory;
   std::optional<TurntableSpec> turntable;
+  std::optional<HumanSpec> human;
   std::optional<JudgeSpec> judge;
   OutputConfig output;
 };
@@ -82,12 +93,30 @@ struct Scenario {
 /// seed so that every consumer is independent and reproducible (SplitMix64).
 std::uint64_t DeriveSeed(std::uint64_t scenario_seed, std::uint64_t stream);
 
+/// DeriveSeed streams of the scenario's random consumers (the wrist camera's noise uses the
+/// scenario seed itself).
+inline constexpr std::uint64_t kTurntableSeedStream = 1;
+inline constexpr std::uint64_t kHumanSeedStream = 2;
+
 /// Loads and validates a scenario. Relative paths inside it (robot.urdf, object meshes) are
 /// resolved against the YAML file's directory, then against the project's source tree
 /// (so "assets/panda/panda.urdf" works from anywhere). Throws ScenarioError on: a missing or
 /// unreadable file, malformed YAML, an unknown key, a wrong type, an out-of-range or non-finite
 /// value, a missing referenced file, a duplicate object name, an unknown catalogue model.
 Scenario LoadScenario(const std::string& path);
+
+/// One change to a scenario before it is read: the value at a dotted key path
+/// ("human.participant", "turntable.riders[0].radius_m") replaced by `yaml_value` (YAML text).
+/// Map keys that are missing are created; sequence indices must exist.
+struct ScenarioOverride {
+  std::string key_path;
+  std::string yaml_value;
+};
+
+/// LoadScenario with overrides applied to the document first (campaigns use this). A bad key
+/// path is a ScenarioError naming the file and the path; a bad value is reported like any
+/// other value of the file.
+Scenario LoadScenario(const std::string& path, const std::vector<ScenarioOverride>& overrides);
 
 /// Same, from YAML text; `source_name` stands in for the file name in errors and relative paths
 /// resolve against the current directory, then the source tree.

@@ -13,7 +13,9 @@
 
 #include "app/joint_script.h"
 #include "app/video.h"
+#include "humansim/human_sim.h"
 #include "humansim/judge.h"
+#include "humansim/participant.h"
 #include "humansim/turntable.h"
 #include "twin/sim_camera.h"
 #include "twin/twin_scene.h"
@@ -86,6 +88,19 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
   world.AddListener(&player);
   std::unique_ptr<humansim::Turntable> turntable;
   if (scenario.turntable) turntable = std::make_unique<humansim::Turntable>(world, scenario.turntable->config);
+  std::unique_ptr<humansim::HumanSim> human;
+  if (scenario.human) {
+    twin::SimObject& object = *world.FindObject(scenario.human->object);
+    humansim::HandoverSite site;
+    site.T_world_tcp = robot.T_world_link("panda_hand_tcp");
+    site.u_world_human = scenario.human->u_world_human;
+    const humansim::HandoverPlan plan =
+        humansim::MakeHandoverPlan(humansim::StudyParticipant(scenario.human->participant), object.model(), site,
+                                   duration_s, DeriveSeed(seed, kHumanSeedStream));
+    humansim::HumanSimConfig config;
+    config.hand = plan.hand;
+    human = std::make_unique<humansim::HumanSim>(world, robot, object, config, plan.grip, plan.Trajectory());
+  }
   std::unique_ptr<humansim::EpisodeJudge> judge;
   if (scenario.judge) {
     std::vector<const btCollisionObject*> supports;
@@ -95,7 +110,9 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
       if (turntable->base()) supports.push_back(turntable->base());
     }
     judge = std::make_unique<humansim::EpisodeJudge>(world, robot, *world.FindObject(scenario.judge->target),
-                                                     supports, std::vector<const btCollisionObject*>{},
+                                                     supports,
+                                                     human ? human->hand().collision_objects()
+                                                           : std::vector<const btCollisionObject*>{},
                                                      scenario.judge->config);
   }
 
@@ -135,6 +152,7 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
       ++frames;
     }
     if (i == steps) break;
+    if (judge && human) judge->SetHumanGripping(human->gripping());
     const auto t0 = std::chrono::steady_clock::now();
     world.Step();
     physics_wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -168,6 +186,11 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
   summary["frames"] = frames;
   if (renderer) summary["renderer"] = renderer->description();
   if (judge) summary["judge"] = JudgeJson(judge->result());
+  if (human) {
+    summary["human"] = {{"participant", scenario.human->participant},
+                        {"released", human->released()},
+                        {"release_time_s", human->release_time_s() ? nlohmann::json(*human->release_time_s()) : nlohmann::json()}};
+  }
   if (turntable) {
     summary["turntable"] = {{"angle_rad", turntable->angle_rad()}, {"goal_angle_rad", turntable->goal_angle_rad()}};
   }

@@ -243,7 +243,12 @@ std::vector<double> YamlValue::AsDoubles(std::size_t min_size, std::size_t max_s
 }
 
 YamlMap::YamlMap(const YamlValue& value, std::vector<std::string_view> allowed_keys)
-    : value_(value), allowed_keys_(allowed_keys.begin(), allowed_keys.end()) {
+    : YamlMap(value, std::move(allowed_keys), false) {}
+
+YamlMap YamlMap::WithAnyKeys(const YamlValue& value) { return YamlMap(value, {}, true); }
+
+YamlMap::YamlMap(const YamlValue& value, std::vector<std::string_view> allowed_keys, bool any_keys)
+    : value_(value), allowed_keys_(allowed_keys.begin(), allowed_keys.end()), any_keys_(any_keys) {
   const YAML::Node& node = value.node();
   if (!node.IsMap()) value.Fail("expected a map, got " + Describe(node));
   std::vector<YAML::Mark> key_marks;  // parallel to entries_
@@ -256,7 +261,7 @@ YamlMap::YamlMap(const YamlValue& value, std::vector<std::string_view> allowed_k
     }
     const std::string& name = key.Scalar();
     const std::string path = JoinKey(value.path(), name);
-    if (std::find(allowed_keys_.begin(), allowed_keys_.end(), name) == allowed_keys_.end()) {
+    if (!any_keys_ && std::find(allowed_keys_.begin(), allowed_keys_.end(), name) == allowed_keys_.end()) {
       std::string allowed;
       for (const std::string& allowed_key : allowed_keys_) {
         allowed += (allowed.empty() ? "" : ", ") + allowed_key;

@@ -113,8 +113,13 @@ class YamlMap final {
   /// `allowed_keys`.
   YamlMap(const YamlValue& value, std::vector<std::string_view> allowed_keys);
 
+  /// A map whose keys are free (still distinct strings), e.g. a campaign's `vary`.
+  static YamlMap WithAnyKeys(const YamlValue& value);
+
   /// The map itself (for errors about a combination of its keys).
   const YamlValue& value() const { return value_; }
+  /// Its entries in file order.
+  const std::vector<std::pair<std::string, YamlValue>>& entries() const { return entries_; }
 
   /// The value at `key`, when given. @pre `key` is one of the allowed keys (else
   /// std::logic_error: a bug in the caller).
@@ -124,8 +129,11 @@ class YamlMap final {
   YamlValue Get(std::string_view key) const;
 
  private:
+  YamlMap(const YamlValue& value, std::vector<std::string_view> allowed_keys, bool any_keys);
+
   YamlValue value_;
   std::vector<std::string> allowed_keys_;
+  bool any_keys_ = false;
   std::vector<std::pair<std::string, YamlValue>> entries_;
 };
 

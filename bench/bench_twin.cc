@@ -5,6 +5,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "app/process_memory.h"
 #include "app/scenario.h"
 #include "twin/sim_camera.h"
 #include "twin/twin_scene.h"
@@ -94,4 +95,11 @@ BENCHMARK(BM_ScenarioLoadToFirstStep)->Unit(benchmark::kMillisecond)->UseRealTim
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  vfas::app::KeepFreedMemoryInProcess();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -27,6 +27,8 @@ namespace {
 constexpr double kSleepLinearSpeedMps = 0.002;
 constexpr double kSleepAngularSpeedRadps = 0.01;
 
+constexpr double kHullMarginM = 0.0005;
+
 double MarginFor(double smallest_dimension_m) {
   return std::clamp(0.1 * smallest_dimension_m, 0.0002, 0.002);
 }
@@ -50,14 +52,12 @@ std::unique_ptr<btCollisionShape> MakeConvexShape(const Shape& part) {
       return std::make_unique<btCapsuleShapeZ>(part.radius_m, part.length_m);
     case ShapeKind::kMesh: {
       auto hull = std::make_unique<btConvexHullShape>();
-      Eigen::AlignedBox3f bounds;
-      for (const Eigen::Vector3f& v : part.mesh->vertices) {
-        hull->addPoint(btVector3(v.x(), v.y(), v.z()), false);
-        bounds.extend(v);
-      }
+      for (const Eigen::Vector3f& v : part.mesh->vertices) hull->addPoint(btVector3(v.x(), v.y(), v.z()), false);
       hull->recalcLocalAabb();
       hull->optimizeConvexHull();
-      hull->setMargin(MarginFor(bounds.sizes().minCoeff()));
+      // a hull's margin lies outside its points (unlike a box's or a cylinder's): keep it thin so
+      // the object rests where its geometry says
+      hull->setMargin(kHullMarginM);
       return hull;
     }
   }

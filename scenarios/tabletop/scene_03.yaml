@@ -1,0 +1,19 @@
+# Tabletop scene 03 of the static-grasping experiment (the paper: 10 scenes, 4 of the 8
+# objects each, 3 tries per scene). The judge's target is the object the robot is to grasp;
+# the campaign scenarios/campaigns/static.yaml runs every scene.
+name: tabletop_03
+seed: 3
+duration_s: 10.0
+
+robot:
+  q_initial: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # ready pose, hand down
+
+objects:
+  - {name: small_box, model: small_box, pose: {xyz: [0.472, 0.186, 0.0], rpy: [0.0, 0.0, -1.991]}}
+  - {name: mug, model: mug, pose: {xyz: [0.663, 0.065, 0.0], rpy: [0.0, 0.0, 2.534]}}
+  - {name: mustard, model: mustard, pose: {xyz: [0.504, -0.134, 0.0], rpy: [0.0, 0.0, 2.241]}}
+  - {name: cracker_box, model: cracker_box, pose: {xyz: [0.405, 0.018, 0.0], rpy: [0.0, 0.0, -0.516]}}
+
+judge:
+  target: small_box
+  timeout_s: 60.0   # the release's whole-servo budget

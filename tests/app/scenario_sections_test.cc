@@ -1,0 +1,67 @@
+// The humansim sections of a scenario: turntable, human, judge.
+
+#include <gtest/gtest.h>
+
+#include "app/scenario.h"
+#include "app/sim_runner.h"
+
+namespace vfas::app {
+namespace {
+
+const std::string kScenarios = std::string(VFAS_SOURCE_DIR) + "/scenarios/";
+
+void ExpectError(const std::string& yaml, const std::string& where, const std::string& what) {
+  try {
+    LoadScenarioFromString(yaml, "t.yaml");
+    FAIL() << "no error for:\n" << yaml;
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+const std::string kCan = "objects:\n  - {name: can, model: can}\n";
+
+TEST(ScenarioSectionsTest, BadSectionsNameLineAndKey) {
+  ExpectError(kCan + "judge: {target: mug}\n", "t.yaml:3:", "no object named 'mug' (objects: can)");
+  ExpectError(kCan + "human: {participant: p9, object: can}\n", "human.participant", "unknown participant 'p9'");
+  ExpectError(kCan + "turntable:\n  riders: [{object: can, radius_m: 0.5}]\n", "turntable.riders[0]", "off the disc");
+  ExpectError(kCan + "turntable: {direction: sideways}\n", "turntable.direction", "unknown direction 'sideways'");
+  ExpectError(kCan + "turntable: {goal_deg: [120, 60]}\n", "turntable.goal_deg", "min must not exceed max");
+  ExpectError(kCan + "human: {object: can, toward_human: [0, 0, 1]}\n", "human.toward_human", "horizontal");
+}
+
+TEST(ScenarioSectionsTest, TurntableSeedsDifferAcrossScenarioSeeds) {
+  const Scenario a = LoadScenarioFromString(kCan + "seed: 1\nturntable: {}\n", "a.yaml");
+  const Scenario b = LoadScenarioFromString(kCan + "seed: 2\nturntable: {}\n", "b.yaml");
+  EXPECT_NE(a.turntable->config.seed, b.turntable->config.seed);
+  EXPECT_EQ(a.turntable->config.seed, DeriveSeed(1, kTurntableSeedStream));
+}
+
+TEST(ScenarioSectionsTest, HandoverScenarioPresentsTheObjectWhileTheRobotWaits) {
+  SimOptions options;
+  options.duration_s = 6.0;
+  const nlohmann::json s = RunSim(LoadScenario(kScenarios + "handover_bottle.yaml"), options);
+  // the robot holds still, so nobody lets go and the judge is still waiting
+  EXPECT_FALSE(s["human"]["released"].get<bool>());
+  EXPECT_EQ(s["judge"]["outcome"], "running");
+  EXPECT_EQ(s["judge"]["max_human_contact_force_n"].get<double>(), 0.0);
+  // the bottle was carried in front of the gripper, off the table
+  const std::vector<double> p = s["objects"][0]["xyz"];
+  EXPECT_GT(p[2], 0.1);
+}
+
+TEST(ScenarioSectionsTest, TurntableScenarioCarriesTheObjectRoundItsAxis) {
+  SimOptions options;
+  options.duration_s = 6.0;
+  const Scenario scenario = LoadScenario(kScenarios + "turntable_can.yaml");
+  const nlohmann::json s = RunSim(scenario, options);
+  const double goal = s["turntable"]["goal_angle_rad"];
+  EXPECT_NEAR(s["turntable"]["angle_rad"].get<double>(), goal, 1e-6);  // stopped at the goal
+  // the can rode along: its chord is 2 r sin(|goal| / 2)
+  const double r = scenario.turntable->riders[0].radius_m;
+  EXPECT_NEAR(s["objects"][0]["moved_m"].get<double>(), 2.0 * r * std::sin(std::abs(goal) / 2.0), 0.005);
+}
+
+}  // namespace
+}  // namespace vfas::app
