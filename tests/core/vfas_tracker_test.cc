@@ -65,9 +65,11 @@ double Median(std::vector<double> v) {
 
 // Random search with the paper's region (16 draws in ±2 cm, ±5°) converges fast to the
 // centimetre, then slowly: each step closer needs a draw inside a shrinking 5-D neighbourhood
-// of the optimum (3 translations, pitch, yaw). Measured over 24 offsets: after 20 iterations
-// 8/24 are within 5 mm and 3° (median 4.1 mm, 2.9°; worst 15 mm, 6.1°), after 40 iterations
-// 14/24 (median 3.6 mm, 2.2°; worst 6.4 mm, 4.1°). The test pins that envelope on 12 offsets.
+// of the optimum (3 translations, pitch, yaw), so "within 5 mm and 3° after 20 iterations" holds
+// for some offsets only. Measured over 24 offsets: after 20 iterations 8/24 are within 5 mm and
+// 3° (median 4.1 mm, 2.9°; worst 15 mm, 6.1°), after 40 iterations 14/24 (median 3.6 mm, 2.2°;
+// worst 6.4 mm, 4.1°). On the 12 offsets here: after 20, median 4.6 mm, 2.6°; after 40, median
+// 4.1 mm, 2.1°, worst 6.4 mm, 3.9°. The test pins that envelope with some margin.
 TEST(VfasTrackerTest, ConvergesFromSeedsTwoCentimetresAndFiveDegreesOff) {
   const TabletopScene scene;
   const RgbdFrame frame = scene.Render(TabletopScene::CameraAtPreGrasp(scene.T_base_best), 0.0);
