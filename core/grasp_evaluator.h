@@ -8,7 +8,9 @@
 /// - The learned evaluator (PointNet++ backbone in the 6-DOF GraspNet layout + MLP + sigmoid,
 ///   FACTS.md §1) comes in a later issue. It consumes, per crop, the points_per_crop scene
 ///   points with a 4th feature 0 followed by the batch's gripper_points_grasp with feature 1
-///   (all in the grasp frame; padding rows are zero), and must heed MACHINE.md's CPU budget.
+///   (all in the grasp frame; padding rows are zero; the gripper cloud comes from
+///   PandaGripperSurfacePoints in core/grasp_crop.h, which the tracker puts in every batch), and
+///   must heed MACHINE.md's CPU budget (a full-size network is ≥ 100 ms for 51 crops there).
 
 #include <span>
 

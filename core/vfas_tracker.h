@@ -44,7 +44,8 @@ struct VfasTrackerConfig {
   GraspScoringConfig scoring;
   PoseOneEuroConfig filter;
   MotionFieldConfig motion;
-  /// Shift the seed by the motion field's velocity (ablation: false).
+  /// Shift the seed, and the filter's last goal, by the motion field's velocity ×
+  /// loop_period_s (ablation: false).
   bool motion_compensation = true;
   /// Grow the sampling region and N by λ after an iteration without a good grasp (ablation:
   /// false keeps the nominal region). The paper's "adaptive sampling off" is both flags false.
