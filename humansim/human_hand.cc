@@ -439,7 +439,10 @@ HumanHand::HumanHand(twin::SimWorld& world, const HumanHandConfig& config, const
 
 HumanHand::~HumanHand() {
   Release();
-  for (auto& body : bodies_) world_.bullet().removeRigidBody(body->rigid.get());
+  for (auto& body : bodies_) {
+    world_.RemoveVisuals(body->rigid.get());
+    world_.bullet().removeRigidBody(body->rigid.get());
+  }
 }
 
 void HumanHand::CheckPose(const Isometry3d& T_world_hand) const {

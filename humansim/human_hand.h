@@ -116,8 +116,8 @@ namespace internal {
 struct CapsulePart;
 }  // namespace internal
 
-/// A kinematic hand and arm in a SimWorld. Destroy it before the world. Its VisualInstances stay
-/// in the world (SimWorld cannot remove them), so do not render the world after destroying it.
+/// A kinematic hand and arm in a SimWorld. Destroy it before the world; its destructor removes
+/// its bodies and their visuals from the world.
 class HumanHand final {
  public:
   /// Adds the hand's bodies and visuals to `world`, at rest at T_world_hand with the relaxed

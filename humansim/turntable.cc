@@ -141,8 +141,12 @@ Turntable::Turntable(twin::SimWorld& world, const TurntableConfig& config) : wor
 
 Turntable::~Turntable() {
   world_.RemoveListener(this);
+  world_.RemoveVisuals(disc_.get());
   world_.bullet().removeRigidBody(disc_.get());
-  if (base_) world_.bullet().removeCollisionObject(base_.get());
+  if (base_) {
+    world_.RemoveVisuals(base_.get());
+    world_.bullet().removeCollisionObject(base_.get());
+  }
 }
 
 void Turntable::Start() {

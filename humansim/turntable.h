@@ -75,8 +75,7 @@ struct TurntableConfig {
 ///
 /// Both bodies are in collision group kGroupStatic, colliding with robot, objects and human
 /// (not with the table or other static bodies). The turntable registers itself as a listener of
-/// the world; it must be destroyed before the world, and it must outlive any rendering of the
-/// world (the world keeps the VisualInstances that point at its bodies).
+/// the world and must be destroyed before it; its destructor removes its visuals from the world.
 class Turntable final : public twin::PhysicsListener {
  public:
   /// Adds the disc and base to `world` and draws the direction and goal from `config.seed`.

@@ -40,9 +40,8 @@ SceneRenderer::SceneRenderer(const SimWorld& world, const RenderConfig& config)
     : world_(world), renderer_(RendererOptions{config.platform, config.device_index, {0.08f, 0.09f, 0.11f, 1.0f}}) {}
 
 void SceneRenderer::SyncMeshes() {
-  const auto& visuals = world_.visuals();
-  for (size_t i = mesh_ids_.size(); i < visuals.size(); ++i) {
-    mesh_ids_.push_back(renderer_.AddMesh(Tessellate(visuals[i].shape)));
+  for (const VisualInstance& v : world_.visuals()) {
+    if (!mesh_ids_.count(v.id)) mesh_ids_.emplace(v.id, renderer_.AddMesh(Tessellate(v.shape)));
   }
 }
 
@@ -54,7 +53,7 @@ void SceneRenderer::Render(const CameraView& view, RenderOutput* out) {
     const VisualInstance& v = visuals[i];
     const Eigen::Isometry3d T_world_body =
         v.body ? internal::ToEigen(v.body->getWorldTransform()) : Eigen::Isometry3d::Identity();
-    items_[i].mesh = mesh_ids_[i];
+    items_[i].mesh = mesh_ids_.at(v.id);
     items_[i].T_world_mesh = T_world_body * v.T_body_shape;
     items_[i].color = v.shape.color;
   }

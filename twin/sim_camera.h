@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -25,7 +26,8 @@ class SceneRenderer final {
  public:
   SceneRenderer(const SimWorld& world, const RenderConfig& config);
 
-  /// Uploads visuals added to the world since the last call, then renders `view`.
+  /// Uploads visuals added to the world since the last call, then renders `view` (removed
+  /// visuals are simply no longer drawn).
   void Render(const CameraView& view, RenderOutput* out);
   const std::string& description() const { return renderer_.description(); }
 
@@ -34,7 +36,7 @@ class SceneRenderer final {
 
   const SimWorld& world_;
   Renderer renderer_;
-  std::vector<MeshId> mesh_ids_;  // one per world visual
+  std::unordered_map<std::uint64_t, MeshId> mesh_ids_;  // by VisualInstance::id
   std::vector<DrawItem> items_;
 };
 

@@ -331,7 +331,14 @@ SimObject* SimWorld::FindObject(const std::string& name) {
   return nullptr;
 }
 
-void SimWorld::AddVisual(VisualInstance visual) { visuals_.push_back(std::move(visual)); }
+void SimWorld::AddVisual(VisualInstance visual) {
+  visual.id = next_visual_id_++;
+  visuals_.push_back(std::move(visual));
+}
+
+void SimWorld::RemoveVisuals(const btCollisionObject* body) {
+  std::erase_if(visuals_, [body](const VisualInstance& v) { return v.body == body; });
+}
 
 std::vector<ContactPoint> SimWorld::Contacts(const btCollisionObject* a, const btCollisionObject* b,
                                              double max_distance_m) const {

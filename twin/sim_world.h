@@ -45,6 +45,7 @@ struct VisualInstance {
   const btCollisionObject* body = nullptr;
   Eigen::Isometry3d T_body_shape = Eigen::Isometry3d::Identity();  ///< in Bullet's body (COM) frame
   Shape shape;
+  std::uint64_t id = 0;  ///< unique in its world, set by SimWorld::AddVisual
 };
 
 /// A free rigid object in the world.
@@ -126,7 +127,11 @@ class SimWorld final {
   /// The table's collision object, or nullptr when there is none.
   const btCollisionObject* table() const { return table_; }
 
+  /// Adds a visual (its id is assigned here).
   void AddVisual(VisualInstance visual);
+  /// Removes every visual attached to `body`. Owners of bodies they add themselves (the human,
+  /// the turntable) call it before destroying a body, so no visual outlives its body.
+  void RemoveVisuals(const btCollisionObject* body);
   const std::vector<VisualInstance>& visuals() const { return visuals_; }
 
   /// Contact points of the last step between `a` and any body (b == nullptr) or `b`, with
@@ -143,6 +148,7 @@ class SimWorld final {
   std::vector<PhysicsListener*> listeners_;
   std::vector<std::unique_ptr<SimObject>> objects_;
   std::vector<VisualInstance> visuals_;
+  std::uint64_t next_visual_id_ = 1;
   const btCollisionObject* table_ = nullptr;
 };
 

@@ -2,8 +2,10 @@
 
 #include <cmath>
 
+#include <btBulletCollisionCommon.h>
 #include <gtest/gtest.h>
 
+#include "twin/bullet_conversions.h"
 #include "twin/twin_scene.h"
 
 namespace vfas::twin {
@@ -110,6 +112,35 @@ TEST_F(WristCameraTest, UnknownMountLinkIsAnError) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("no_such_link"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace vfas::twin
+
+namespace vfas::twin {
+namespace {
+
+// Regression: removing a body's visuals (its owner is destroyed) must not leave the renderer
+// drawing from a dead body.
+TEST(SceneRendererTest, RemovedVisualsAreNoLongerDrawn) {
+  SimWorld world({});
+  SceneRenderer renderer(world, {});
+  auto body = std::make_unique<btCollisionObject>();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0, 0, 1.0);
+  body->setWorldTransform(internal::ToBullet(T));
+  world.AddVisual({body.get(), Eigen::Isometry3d::Identity(),
+                   Shape::Box(Eigen::Vector3d(0.5, 0.5, 0.01), Eigen::Isometry3d::Identity(), {1, 0, 0, 1})});
+  CameraView view;
+  view.intrinsics = core::CameraIntrinsics::FromFieldOfView(64, 48, 1.0, 0.8);
+  RenderOutput out;
+  renderer.Render(view, &out);
+  EXPECT_NEAR(out.depth.at<float>(24, 32), 0.99f, 1e-3);
+  world.RemoveVisuals(body.get());
+  body.reset();
+  EXPECT_TRUE(world.visuals().empty());
+  renderer.Render(view, &out);
+  EXPECT_EQ(out.depth.at<float>(24, 32), 0.0f);
 }
 
 }  // namespace

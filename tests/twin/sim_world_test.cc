@@ -15,12 +15,12 @@ TEST(SimWorldTest, EveryCatalogueObjectRestsStillOnTheTable) {
   world.AddTable({});
   std::vector<SimObject*> objects;
   // two rows of four, 20 cm apart: no two objects touch
-  int i = 0;
+  int slot = 0;
   for (const std::string& name : CatalogObjectNames()) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.translation() = Eigen::Vector3d(0.2 + 0.2 * (i % 4), i < 4 ? -0.2 : 0.2, 0.0);
+    T.translation() = Eigen::Vector3d(0.2 + 0.2 * (slot % 4), slot < 4 ? -0.2 : 0.2, 0.0);
     objects.push_back(&world.AddObject(name, MakeCatalogObject(name), T));
-    ++i;
+    ++slot;
   }
   std::vector<Eigen::Isometry3d> start;
   for (SimObject* o : objects) start.push_back(o->T_world_object());
