@@ -63,5 +63,18 @@ TEST(ScenarioSectionsTest, TurntableScenarioCarriesTheObjectRoundItsAxis) {
   EXPECT_NEAR(s["objects"][0]["moved_m"].get<double>(), 2.0 * r * std::sin(std::abs(goal) / 2.0), 0.005);
 }
 
+// Regression: objects at rest fall asleep after 2 s; a turntable that starts later must still
+// carry them (Bullet wakes what a moving kinematic body touches).
+TEST(ScenarioSectionsTest, ATurntableStartingAfterTheObjectSleptStillCarriesIt) {
+  Scenario scenario = LoadScenario(kScenarios + "turntable_can.yaml");
+  scenario.turntable->config.start_time_s = 4.0;
+  SimOptions options;
+  options.duration_s = 9.0;
+  const nlohmann::json s = RunSim(scenario, options);
+  const double goal = s["turntable"]["goal_angle_rad"];
+  const double r = scenario.turntable->riders[0].radius_m;
+  EXPECT_NEAR(s["objects"][0]["moved_m"].get<double>(), 2.0 * r * std::sin(std::abs(goal) / 2.0), 0.005);
+}
+
 }  // namespace
 }  // namespace vfas::app

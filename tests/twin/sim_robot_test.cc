@@ -165,7 +165,8 @@ TEST(SimRobotTest, GripperClosesOnABoxHoldsItThroughALiftAndDropsItWhenOpened) {
   SimWorld& world = scene.world();
   SimRobot& robot = scene.robot();
   SimObject& object = world.AddObject("box", box, T_world_box);
-  world.StepFor(0.3);  // settle on the pedestal
+  // settle on the pedestal long enough to fall asleep: the closing fingers must wake it
+  world.StepFor(2.5);
   const double z_rest = object.T_world_object().translation().z();
   EXPECT_NEAR(z_rest, T_world_box.translation().z(), 2e-3);
 
