@@ -99,7 +99,8 @@ void HumanSim::UpdateContacts(double dt_s) {
     const auto k = static_cast<std::size_t>(i);
     s.finger_touching[k] = false;
     s.finger_in_box[k] = false;
-    for (const twin::ContactPoint& c : world_.Contacts(finger, held, rule.contact_distance_m)) {
+    world_.Contacts(finger, held, rule.contact_distance_m, &contacts_);
+    for (const twin::ContactPoint& c : contacts_) {
       s.finger_touching[k] = true;
       const Eigen::Vector3d p_link = T_link_world * c.p_world_on_a;
       if ((p_link.array() >= rule.finger_box_min_m.array()).all() &&
@@ -111,7 +112,7 @@ void HumanSim::UpdateContacts(double dt_s) {
   s.other_robot_contact = false;
   for (const btCollisionObject* link : robot_.colliders()) {
     if (link == robot_.finger_collider(0) || link == robot_.finger_collider(1)) continue;
-    if (!world_.Contacts(link, held, rule.contact_distance_m).empty()) {
+    if (world_.Touching(link, held, rule.contact_distance_m)) {
       s.other_robot_contact = true;
       break;
     }

@@ -102,6 +102,8 @@ class HumanSim final : public twin::PhysicsListener {
  private:
   // (contacts of the last step) -> contact_state_
   void UpdateContacts(double dt_s);
+
+  std::vector<twin::ContactPoint> contacts_;  // reused by UpdateContacts
   void LetGo(double t_s);
 
   twin::SimWorld& world_;

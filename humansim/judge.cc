@@ -199,7 +199,8 @@ void EpisodeJudge::Observe(double t_s) {
 
   // (object contacts) -> finger holds, supports, human
   const double dt = world_.time_step_s();
-  for (const twin::ContactPoint& c : world_.Contacts(object_.body(), nullptr, config_.contact_distance_m)) {
+  world_.Contacts(object_.body(), nullptr, config_.contact_distance_m, &contacts_);
+  for (const twin::ContactPoint& c : contacts_) {
     for (int i = 0; i < 2; ++i) {
       // normal_world_on_b points from the finger (b) towards the object (a)
       if (c.b == fingers[i] && c.normal_world_on_b.dot(closing[i]) >= cos_normal_tolerance_) {
@@ -225,8 +226,8 @@ bool EpisodeJudge::CheckRobotContacts() {
   const auto& colliders = robot_.colliders();
   for (std::size_t c = 0; c < colliders.size(); ++c) {
     const btCollisionObject* collider = colliders[c];
-    const std::vector<twin::ContactPoint> contacts =
-        world_.Contacts(collider, nullptr, config_.contact_distance_m);
+    world_.Contacts(collider, nullptr, config_.contact_distance_m, &contacts_);
+    const std::vector<twin::ContactPoint>& contacts = contacts_;
     for (std::size_t h = 0; h < human_.size(); ++h) {
       const PairContact pair = Summarise(contacts, human_[h]);
       if (pair.touching && (!worst_human.touching || pair.force_n > worst_human.force_n)) {
@@ -289,8 +290,8 @@ bool EpisodeJudge::CheckDrop() {
   }
   const bool released_by_human = human_ever_gripped_ && !human_gripping_;
   if (!(result_.object_was_held || released_by_human) || !o.on_support || o.two_finger_hold) return false;
-  const std::vector<twin::ContactPoint> contacts =
-      world_.Contacts(object_.body(), nullptr, config_.contact_distance_m);
+  world_.Contacts(object_.body(), nullptr, config_.contact_distance_m, &contacts_);
+  const std::vector<twin::ContactPoint>& contacts = contacts_;
   for (std::size_t s = 0; s < supports_.size(); ++s) {
     const PairContact pair = Summarise(contacts, supports_[s]);
     if (!pair.touching) continue;

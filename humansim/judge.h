@@ -176,6 +176,7 @@ class EpisodeJudge final : public twin::PhysicsListener {
   void Observe(double t_s);
   // each returns true when it decided the outcome
   bool CheckRobotContacts();
+  std::vector<twin::ContactPoint> contacts_;  // reused by each step's contact queries
   bool CheckDrop();
   void Decide(EpisodeOutcome outcome, std::string detail);
   PairContact Summarise(const std::vector<twin::ContactPoint>& contacts,

@@ -340,13 +340,15 @@ void SimWorld::RemoveVisuals(const btCollisionObject* body) {
   std::erase_if(visuals_, [body](const VisualInstance& v) { return v.body == body; });
 }
 
-std::vector<ContactPoint> SimWorld::Contacts(const btCollisionObject* a, const btCollisionObject* b,
-                                             double max_distance_m) const {
-  std::vector<ContactPoint> out;
-  const btDispatcher& dispatcher = bullet_parts_->dispatcher;
+namespace {
+
+// Calls visit(manifold point, b is body0) for each contact point of the last step between `a`
+// and `b` (any body when null) within `max_distance_m`; stops when visit returns false.
+template <typename Visit>
+void ForEachContact(const btDispatcher& dispatcher, const btCollisionObject* a, const btCollisionObject* b,
+                    double max_distance_m, Visit&& visit) {
   for (int m = 0; m < dispatcher.getNumManifolds(); ++m) {
-    const btPersistentManifold* manifold =
-        const_cast<btDispatcher&>(dispatcher).getManifoldByIndexInternal(m);
+    const btPersistentManifold* manifold = const_cast<btDispatcher&>(dispatcher).getManifoldByIndexInternal(m);
     const btCollisionObject* b0 = manifold->getBody0();
     const btCollisionObject* b1 = manifold->getBody1();
     bool flipped = false;
@@ -360,17 +362,45 @@ std::vector<ContactPoint> SimWorld::Contacts(const btCollisionObject* a, const b
     for (int c = 0; c < manifold->getNumContacts(); ++c) {
       const btManifoldPoint& p = manifold->getContactPoint(c);
       if (p.getDistance() > max_distance_m) continue;
-      ContactPoint cp;
-      cp.a = a;
-      cp.b = flipped ? b0 : b1;
-      cp.p_world_on_a = ToEigen(flipped ? p.getPositionWorldOnB() : p.getPositionWorldOnA());
-      cp.normal_world_on_b = ToEigen(flipped ? -p.m_normalWorldOnB : p.m_normalWorldOnB);
-      cp.distance_m = p.getDistance();
-      cp.impulse_ns = p.getAppliedImpulse();
-      out.push_back(cp);
+      if (!visit(p, flipped ? b0 : b1, flipped)) return;
     }
   }
+}
+
+}  // namespace
+
+std::vector<ContactPoint> SimWorld::Contacts(const btCollisionObject* a, const btCollisionObject* b,
+                                             double max_distance_m) const {
+  std::vector<ContactPoint> out;
+  Contacts(a, b, max_distance_m, &out);
   return out;
+}
+
+void SimWorld::Contacts(const btCollisionObject* a, const btCollisionObject* b, double max_distance_m,
+                        std::vector<ContactPoint>* out) const {
+  out->clear();
+  ForEachContact(bullet_parts_->dispatcher, a, b, max_distance_m,
+                 [&](const btManifoldPoint& p, const btCollisionObject* other, bool flipped) {
+                   ContactPoint cp;
+                   cp.a = a;
+                   cp.b = other;
+                   cp.p_world_on_a = ToEigen(flipped ? p.getPositionWorldOnB() : p.getPositionWorldOnA());
+                   cp.normal_world_on_b = ToEigen(flipped ? -p.m_normalWorldOnB : p.m_normalWorldOnB);
+                   cp.distance_m = p.getDistance();
+                   cp.impulse_ns = p.getAppliedImpulse();
+                   out->push_back(cp);
+                   return true;
+                 });
+}
+
+bool SimWorld::Touching(const btCollisionObject* a, const btCollisionObject* b, double max_distance_m) const {
+  bool touching = false;
+  ForEachContact(bullet_parts_->dispatcher, a, b, max_distance_m,
+                 [&](const btManifoldPoint&, const btCollisionObject*, bool) {
+                   touching = true;
+                   return false;
+                 });
+  return touching;
 }
 
 }  // namespace vfas::twin

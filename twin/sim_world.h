@@ -138,6 +138,13 @@ class SimWorld final {
   /// distance at most `max_distance_m`.
   std::vector<ContactPoint> Contacts(const btCollisionObject* a, const btCollisionObject* b = nullptr,
                                      double max_distance_m = 0.001) const;
+  /// The same into `out` (cleared first; its capacity is reused, so per-step callers that keep
+  /// a buffer do not allocate).
+  void Contacts(const btCollisionObject* a, const btCollisionObject* b, double max_distance_m,
+                std::vector<ContactPoint>* out) const;
+  /// Whether `a` and `b` (b == nullptr: any body) have a contact point within `max_distance_m`.
+  bool Touching(const btCollisionObject* a, const btCollisionObject* b = nullptr,
+                double max_distance_m = 0.001) const;
 
  private:
   PhysicsConfig config_;
