@@ -33,9 +33,9 @@ Eigen::VectorXd SampleTrajectory(const JointTrajectory& trajectory, double t_s) 
   return ToVector(a.q) + s * (ToVector(b.q) - ToVector(a.q));
 }
 
-JointScriptPlayer::JointScriptPlayer(JointTrajectory trajectory, core::RobotPort& robot,
-                                     core::GripperPort& gripper)
-    : trajectory_(std::move(trajectory)), robot_(robot), gripper_(gripper) {
+JointScriptPlayer::JointScriptPlayer(twin::SimWorld& world, JointTrajectory trajectory,
+                                     core::RobotPort& robot, core::GripperPort& gripper)
+    : world_(world), trajectory_(std::move(trajectory)), robot_(robot), gripper_(gripper) {
   for (std::size_t i = 0; i < trajectory_.waypoints.size(); ++i) {
     const auto n = trajectory_.waypoints[i].q.size();
     if (static_cast<int>(n) != robot.num_joints()) {
@@ -44,7 +44,10 @@ JointScriptPlayer::JointScriptPlayer(JointTrajectory trajectory, core::RobotPort
                                   std::to_string(robot.num_joints()) + " joints");
     }
   }
+  world_.AddListener(this);
 }
+
+JointScriptPlayer::~JointScriptPlayer() { world_.RemoveListener(this); }
 
 void JointScriptPlayer::BeforeStep(double t_s, double /*dt_s*/) {
   if (trajectory_.waypoints.empty()) return;

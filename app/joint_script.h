@@ -18,15 +18,21 @@ namespace vfas::app {
 /// before it and at the last after it. Throws std::invalid_argument on an empty trajectory.
 Eigen::VectorXd SampleTrajectory(const JointTrajectory& trajectory, double t_s);
 
-/// Sends a JointTrajectory to a robot and gripper as the world steps.
+/// Sends a JointTrajectory to a robot and gripper as `world` steps. Registers itself with the
+/// world and unregisters when destroyed (as the turntable, human and judge do).
 class JointScriptPlayer final : public twin::PhysicsListener {
  public:
   /// Throws std::invalid_argument when a waypoint's size differs from the robot's joint count.
-  JointScriptPlayer(JointTrajectory trajectory, core::RobotPort& robot, core::GripperPort& gripper);
+  JointScriptPlayer(twin::SimWorld& world, JointTrajectory trajectory, core::RobotPort& robot,
+                    core::GripperPort& gripper);
+  ~JointScriptPlayer() override;
+  JointScriptPlayer(const JointScriptPlayer&) = delete;
+  JointScriptPlayer& operator=(const JointScriptPlayer&) = delete;
 
   void BeforeStep(double t_s, double dt_s) override;
 
  private:
+  twin::SimWorld& world_;
   JointTrajectory trajectory_;
   core::RobotPort& robot_;
   core::GripperPort& gripper_;

@@ -84,8 +84,7 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
   twin::TwinScene scene(scenario.physics, scenario.robot, scenario.table, scenario.objects);
   twin::SimWorld& world = scene.world();
   twin::SimRobot& robot = scene.robot();
-  JointScriptPlayer player(scenario.trajectory, robot, robot.gripper());
-  world.AddListener(&player);
+  const JointScriptPlayer player(world, scenario.trajectory, robot, robot.gripper());
   std::unique_ptr<humansim::Turntable> turntable;
   if (scenario.turntable) turntable = std::make_unique<humansim::Turntable>(world, scenario.turntable->config);
   std::unique_ptr<humansim::HumanSim> human;
@@ -200,7 +199,6 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
     if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
     out << summary.dump(2) << "\n";
   }
-  world.RemoveListener(&player);
   return summary;
 }
 
