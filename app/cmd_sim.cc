@@ -1,0 +1,67 @@
+// `vfas sim`: a scenario open loop on the twin.
+
+#include <cstdint>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "app/commands.h"
+#include "app/scenario.h"
+#include "app/sim_runner.h"
+
+namespace vfas::app::cli {
+namespace {
+
+struct SimArgs {
+  std::string scenario_path;
+  SimOptions options;
+  double duration_s = 0.0;
+  std::uint64_t seed = 0;
+  CLI::Option* duration_opt = nullptr;
+  CLI::Option* seed_opt = nullptr;
+};
+
+int RunSimCommand(SimArgs& args) {
+  if (*args.duration_opt) args.options.duration_s = args.duration_s;
+  if (*args.seed_opt) args.options.seed = args.seed;
+  Scenario scenario;
+  try {
+    scenario = LoadScenario(args.scenario_path);
+  } catch (const ScenarioError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  const SimOptions& options = args.options;
+  try {
+    const nlohmann::json summary = RunSim(scenario, options);
+    std::printf("%s: %.2f s simulated in %.2f s wall (physics %.1fx real time), %d frames\n",
+                scenario.name.c_str(), summary["simulated_s"].get<double>(), summary["wall_s"].get<double>(),
+                summary["physics_real_time_factor"].get<double>(), summary["frames"].get<int>());
+    if (!options.video_path.empty()) std::printf("video: %s\n", options.video_path.c_str());
+    if (!options.frames_dir.empty()) std::printf("frames: %s\n", options.frames_dir.c_str());
+    if (!options.json_path.empty()) std::printf("summary: %s\n", options.json_path.c_str());
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << args.scenario_path << ": " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command AddSimCommand(CLI::App& app) {
+  auto args = std::make_shared<SimArgs>();
+  CLI::App* cmd = app.add_subcommand("sim", "run a scenario on the twin, the robot following its scripted trajectory");
+  cmd->add_option("scenario", args->scenario_path, "scenario YAML file")->required();
+  cmd->add_option("--video", args->options.video_path, "write an MP4: third-person view | wrist RGB | wrist depth");
+  cmd->add_option("--frames", args->options.frames_dir, "write PNG frames into this folder");
+  args->duration_opt = cmd->add_option("--duration", args->duration_s, "simulated seconds (overrides the scenario)")
+                           ->check(CLI::PositiveNumber);
+  args->seed_opt = cmd->add_option("--seed", args->seed, "random seed (overrides the scenario)");
+  cmd->add_option("--json", args->options.json_path, "write a JSON summary");
+  return {cmd, [args] { return RunSimCommand(*args); }};
+}
+
+}  // namespace vfas::app::cli
