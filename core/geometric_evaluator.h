@@ -71,7 +71,7 @@ struct GeometricEvaluatorConfig {
   double cap_cos_max = 0.85;            ///< c_max
   double min_edge_length_m = 0.004;     ///< m, see the edge direction above
   int edge_refinements = 2;             ///< passes re-cutting the patches along the walls
-  double antipodal_sigma_rad = 20.0 * std::numbers::pi / 180.0;  ///< σ_θ
+  double antipodal_sigma_rad = 12.0 * std::numbers::pi / 180.0;  ///< σ_θ
   /// m, x window of e_x: the object's extent across the fingers is measured within it; at
   /// least the finger half-width
   double centre_half_x_m = 0.04;

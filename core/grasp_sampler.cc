@@ -28,6 +28,10 @@ void GraspSamplerConfig::Validate() const {
           "finite and >= 0");
   Require(std::isfinite(roll_range_rad) && roll_range_rad >= 0.0, "roll_range_rad",
           roll_range_rad, "finite and >= 0");
+  Require(std::isfinite(fine_draw_fraction) && fine_draw_fraction >= 0.0 && fine_draw_fraction <= 1.0,
+          "fine_draw_fraction", fine_draw_fraction, "in [0, 1]");
+  Require(std::isfinite(fine_region_scale) && fine_region_scale > 0.0 && fine_region_scale <= 1.0,
+          "fine_region_scale", fine_region_scale, "in (0, 1]");
   Require(std::isfinite(growth_factor) && growth_factor >= 1.0, "growth_factor", growth_factor,
           "finite and >= 1");
   Require(std::isfinite(max_scale) && max_scale >= 1.0, "max_scale", max_scale,
@@ -70,14 +74,17 @@ void GraspSampler::Sample(const Eigen::Isometry3d& T_base_seed,
   const double roll = config_.roll_range_rad * scale_;
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   const int n = num_draws();
+  const int n_fine = static_cast<int>(std::lround(n * config_.fine_draw_fraction));
   for (int i = 0; i < n; ++i) {
+    // the first n_fine draws come from the fine region
+    const double f = i < n_fine ? config_.fine_region_scale : 1.0;
     // draw order is fixed (x, y, z, pitch, yaw[, roll]) so a seed reproduces the candidates
-    const double tx = t * unit(rng_);
-    const double ty = t * unit(rng_);
-    const double tz = t * unit(rng_);
-    const double a = pitch * unit(rng_);
-    const double b = yaw * unit(rng_);
-    const double c = config_.roll_range_rad > 0.0 ? roll * unit(rng_) : 0.0;
+    const double tx = f * t * unit(rng_);
+    const double ty = f * t * unit(rng_);
+    const double tz = f * t * unit(rng_);
+    const double a = f * pitch * unit(rng_);
+    const double b = f * yaw * unit(rng_);
+    const double c = config_.roll_range_rad > 0.0 ? f * roll * unit(rng_) : 0.0;
     T_base_candidates->push_back(T_base_seed *
                                  PerturbationTransform(Eigen::Vector3d(tx, ty, tz), a, b, c));
   }

@@ -28,6 +28,11 @@ struct GraspSamplerConfig {
   /// Half-range of the uniform rotation about the closing axis y (roll) at scale 1, rad: 0 in
   /// the paper ("not such an important factor in grasp quality"); when 0 no roll is drawn.
   double roll_range_rad = 0.0;
+  /// Fraction of the N draws taken from a smaller, concentric region (fine_region_scale times
+  /// the current one), to refine a grasp the coarse draws have already found. 0 is the paper's
+  /// single region; see Sample().
+  double fine_draw_fraction = 0.25;
+  double fine_region_scale = 0.25;  ///< size of the fine region relative to the current one
   double growth_factor = 1.3;  ///< λ: scale multiplier per iteration without a good grasp
   double max_scale = 3.0;      ///< the scale never exceeds this multiple of the nominal region
   /// An iteration whose best score is >= this found a good grasp (the release's 0.7; the

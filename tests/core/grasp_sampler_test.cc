@@ -95,6 +95,42 @@ TEST(GraspSamplerTest, SeedFirstThenDrawsWithinTheRegion) {
   EXPECT_GT(max_yaw, 4.8 * kDeg);
 }
 
+TEST(GraspSamplerTest, FineDrawsComeFirstFromTheConcentricSmallerRegion) {
+  GraspSamplerConfig config;  // fine_draw_fraction 0.25, fine_region_scale 0.25: 4 of 16
+  GraspSampler sampler(config, 9);
+  std::vector<Isometry3d> candidates;
+  double max_fine = 0.0, max_coarse = 0.0;
+  for (int round = 0; round < 50; ++round) {
+    sampler.Sample(Isometry3d::Identity(), &candidates);
+    ASSERT_EQ(candidates.size(), 17u);
+    for (std::size_t n = 1; n < candidates.size(); ++n) {
+      const Matrix3d& R = candidates[n].linear();
+      const double t = candidates[n].translation().cwiseAbs().maxCoeff();
+      const double yaw = std::abs(std::atan2(R(1, 0), R(0, 0)));
+      if (n <= 4) {
+        EXPECT_LE(t, 0.005 + 1e-12) << "draw " << n;
+        EXPECT_LE(yaw, 1.25 * kDeg + 1e-12) << "draw " << n;
+        max_fine = std::max(max_fine, t);
+      } else {
+        max_coarse = std::max(max_coarse, t);
+      }
+    }
+  }
+  EXPECT_GT(max_fine, 0.0048);
+  EXPECT_GT(max_coarse, 0.019);
+
+  config.fine_draw_fraction = 0.0;  // the paper's sampler: every draw from the whole region
+  GraspSampler paper(config, 9);
+  double min_max = 1.0;
+  for (int round = 0; round < 50; ++round) {
+    paper.Sample(Isometry3d::Identity(), &candidates);
+    double largest = 0.0;
+    for (std::size_t n = 1; n <= 4; ++n) largest = std::max(largest, candidates[n].translation().cwiseAbs().maxCoeff());
+    min_max = std::min(min_max, largest);
+  }
+  EXPECT_GT(min_max, 0.005) << "with fraction 0 the first draws are not confined";
+}
+
 TEST(GraspSamplerTest, ScaleGrowsByLambdaUpToThreeAndResetsOnAGoodGrasp) {
   GraspSampler sampler(GraspSamplerConfig{}, 1);
   const std::vector<double> scales = {1.0, 1.3, 1.69, 2.197, 2.8561, 3.0, 3.0};
@@ -165,6 +201,12 @@ TEST(GraspSamplerTest, InvalidConfigThrowsNamingTheField) {
     EXPECT_NE(std::string(e.what()).find("growth_factor"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("0.9"), std::string::npos) << e.what();
   }
+  config = GraspSamplerConfig{};
+  config.fine_draw_fraction = 1.5;
+  EXPECT_THROW(GraspSampler(config, 1), std::invalid_argument);
+  config = GraspSamplerConfig{};
+  config.fine_region_scale = 0.0;
+  EXPECT_THROW(GraspSampler(config, 1), std::invalid_argument);
   GraspSampler sampler(GraspSamplerConfig{}, 1);
   EXPECT_THROW(sampler.Sample(Isometry3d::Identity(), nullptr), std::invalid_argument);
 }
