@@ -5,8 +5,8 @@
 ///
 /// Implementations:
 /// - GeometricEvaluator (core/geometric_evaluator.h): an analytic antipodal-grasp baseline.
-/// - The learned evaluator (PointNet++ backbone in the 6-DOF GraspNet layout + MLP + sigmoid,
-///   FACTS.md §1) comes in a later issue. It consumes, per crop, the points_per_crop scene
+/// - LearnedEvaluator (core/learned/learned_evaluator.h): a PointNet++-style network in libtorch
+///   (FACTS.md §1; weights in assets/models/). It consumes, per crop, the points_per_crop scene
 ///   points with a 4th feature 0 followed by the batch's gripper_points_grasp with feature 1
 ///   (all in the grasp frame; padding rows are zero; the gripper cloud comes from
 ///   PandaGripperSurfacePoints in core/grasp_crop.h, which the tracker puts in every batch), and
