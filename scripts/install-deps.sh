@@ -12,7 +12,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   liborocos-kdl-dev libkdl-parser-dev liburdfdom-dev
   libassimp-dev
-  libgtest-dev libgmock-dev libbenchmark-dev ffmpeg
+  libgtest-dev libgmock-dev libbenchmark-dev ffmpeg gnuplot-nox
 )
 
 missing=()

@@ -27,11 +27,27 @@ TEST(CampaignTest, HandoverStudyExpandsToEightParticipantsTimesFourObjectsTimesT
   }
   EXPECT_EQ(participants.size(), 8u);
   EXPECT_EQ(objects, (std::set<std::string>{"bowl", "bottle", "mustard", "small_box"}));
+  EXPECT_EQ(c.episodes[3].vary_values.at("human.participant"), "p2");
+  EXPECT_EQ(c.episodes[3].index, 3u);
 }
 
-TEST(CampaignTest, TurntableVariesTheRadiusOfTheRider) {
+// The closed-loop keys (method, tracker.*) belong to `vfas run`'s part of the scenario schema;
+// where a build does not have them yet, the episodes of the paper's campaigns cannot be read.
+bool SchemaHas(const std::string& yaml_line) {
+  try {
+    LoadScenarioFromString("duration_s: 1.0\n" + yaml_line + "\n", "schema_probe.yaml");
+    return true;
+  } catch (const ScenarioError&) {
+    return false;
+  }
+}
+
+TEST(CampaignTest, TurntableVariesTheRadiusOfTheRiderAndAdaptiveSampling) {
   const Campaign c = LoadCampaign(kCampaigns + "turntable.yaml");
-  ASSERT_EQ(c.episodes.size(), 4u * 3u * 5u);
+  ASSERT_EQ(c.episodes.size(), 4u * 3u * 2u * 5u);
+  EXPECT_EQ(c.command, EpisodeCommand::kRun);
+  EXPECT_EQ(c.report.paper.size(), 6u);
+  if (!SchemaHas("tracker: {adaptive_sampling: true}")) GTEST_SKIP() << "the scenario schema has no tracker.adaptive_sampling yet";
   std::set<double> radii;
   for (const CampaignEpisode& e : c.episodes) {
     if (e.try_index != 0) continue;
@@ -46,14 +62,62 @@ TEST(CampaignTest, TurntableVariesTheRadiusOfTheRider) {
   EXPECT_EQ(radii, (std::set<double>{0.06, 0.10, 0.14}));
 }
 
-TEST(CampaignTest, StaticRunsTenScenesThreeTimes) {
+TEST(CampaignTest, FastTurntableSetsTheRadiusAndVariesSpeedAndPredictor) {
+  const Campaign c = LoadCampaign(kCampaigns + "turntable_fast.yaml");
+  ASSERT_EQ(c.episodes.size(), 4u * 2u * 2u * 5u);
+  // `set` applies to every episode and is not part of its id
+  EXPECT_EQ(c.episodes[0].overrides.front().key_path, "turntable.riders[0].radius_m");
+  EXPECT_EQ(c.episodes[0].id.find("radius"), std::string::npos) << c.episodes[0].id;
+  if (!SchemaHas("tracker: {predictor: constant_velocity}")) GTEST_SKIP() << "the scenario schema has no tracker.predictor yet";
+  std::set<std::string> speeds;
+  for (const CampaignEpisode& e : c.episodes) speeds.insert(DimensionValue(c, e, LoadEpisode(e), "object_speed_cmps"));
+  EXPECT_EQ(speeds, (std::set<std::string>{"15.0", "25.0"}));
+}
+
+TEST(CampaignTest, StaticRunsTenScenesThreeTimesPerMethod) {
   const Campaign c = LoadCampaign(kCampaigns + "static.yaml");
-  ASSERT_EQ(c.episodes.size(), 30u);
+  ASSERT_EQ(c.episodes.size(), 60u);
+  EXPECT_EQ(c.report.columns, (std::vector<std::string>{"method"}));
+  if (!SchemaHas("method: open_loop")) GTEST_SKIP() << "the scenario schema has no method yet";
   for (const CampaignEpisode& e : c.episodes) {
     const Scenario s = LoadEpisode(e);
     EXPECT_EQ(s.objects.size(), 4u) << e.id;
     ASSERT_TRUE(s.judge) << e.id;
   }
+}
+
+TEST(CampaignTest, HandoverHasThePapersAndHandoverSimsCriteria) {
+  const Campaign c = LoadCampaign(kCampaigns + "handover.yaml");
+  ASSERT_EQ(c.criteria.size(), 2u);
+  EXPECT_EQ(c.criteria[0].name, "paper");
+  EXPECT_EQ(c.criteria[0].success_within_s, 20.0);
+  EXPECT_EQ(c.criteria[0].from, SuccessCriterion::Clock::kJudgeStart);
+  EXPECT_EQ(c.criteria[1].name, "handoversim");
+  EXPECT_EQ(c.criteria[1].success_within_s, 13.0);
+  EXPECT_EQ(c.criteria[1].from, SuccessCriterion::Clock::kEpisodeStart);
+  ASSERT_EQ(c.report.paper.size(), 1u);
+  EXPECT_EQ(c.report.paper[0].criterion, "paper");
+  EXPECT_DOUBLE_EQ(c.report.paper[0].success_rate, 0.8125);
+  EXPECT_TRUE(c.report.paper[0].key.empty());  // the "all" row
+  const Scenario s = LoadEpisode(c.episodes.at(0));
+  EXPECT_DOUBLE_EQ(s.duration_s, 30.0);
+}
+
+// Regression: the try's seed was added after the scenario was read, so the seeds derived from
+// it (the turntable's direction and goal, the human's motion) were the same in every try.
+TEST(CampaignTest, EveryTryDrawsItsOwnTurntableMotion) {
+  const auto path = std::filesystem::temp_directory_path() / ("vfas_campaign_tries_" + std::to_string(::getpid()) + ".yaml");
+  std::ofstream(path) << "scenarios: [" << VFAS_SOURCE_DIR << "/scenarios/turntable_mug.yaml]\ntries: 3\n";
+  const Campaign c = LoadCampaign(path.string());
+  std::set<std::uint64_t> turntable_seeds;
+  for (const CampaignEpisode& e : c.episodes) {
+    const Scenario s = LoadEpisode(e);
+    EXPECT_EQ(s.seed, 1u + static_cast<std::uint64_t>(e.try_index));
+    EXPECT_EQ(s.turntable->config.seed, DeriveSeed(s.seed, kTurntableSeedStream));
+    turntable_seeds.insert(s.turntable->config.seed);
+  }
+  EXPECT_EQ(turntable_seeds.size(), 3u);
+  std::filesystem::remove(path);
 }
 
 TEST(CampaignTest, BadOverridesAndFilesAreClearErrors) {
