@@ -45,7 +45,9 @@ function(vfas_library name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(planner)
 add_subdirectory(twin)
+add_subdirectory(hw)
 add_subdirectory(humansim)
 add_subdirectory(app)
 

@@ -18,10 +18,12 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-# The default simulated scenario; writes a video and a JSON summary into $(OUT_DIR)/.
+# The default closed-loop handover; writes a video and a JSON summary into $(OUT_DIR)/.
 demo: build
 	@mkdir -p $(OUT_DIR)
-	$(BUILD_DIR)/app/vfas sim scenarios/default.yaml --video $(OUT_DIR)/default.mp4 --json $(OUT_DIR)/default.json
+	$(BUILD_DIR)/app/vfas run scenarios/demo_handover.yaml --video $(OUT_DIR)/demo_handover.mp4 --json $(OUT_DIR)/demo_handover.json
+	@echo "video: $(OUT_DIR)/demo_handover.mp4"
+	@echo "summary: $(OUT_DIR)/demo_handover.json"
 
 # The whole suite (long experiments carry the ctest label "long" and run with `make test-long`).
 test: build

@@ -5,7 +5,7 @@ add_library(vfas_app ${_app_srcs})
 target_include_directories(vfas_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vfas_app PRIVATE ${VFAS_WARNINGS})
 target_compile_definitions(vfas_app PUBLIC VFAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" VFAS_VERSION="${PROJECT_VERSION}")
-target_link_libraries(vfas_app PUBLIC vfas_humansim vfas_twin yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog CLI11::CLI11)
+target_link_libraries(vfas_app PUBLIC vfas_planner vfas_humansim vfas_twin vfas_hw vfas_core_learned yaml-cpp nlohmann_json::nlohmann_json spdlog::spdlog CLI11::CLI11)
 
 add_executable(vfas main.cc)
 target_compile_options(vfas PRIVATE ${VFAS_WARNINGS})

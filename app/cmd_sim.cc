@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "app/commands.h"
 #include "app/scenario.h"
@@ -19,16 +20,27 @@ struct SimArgs {
   SimOptions options;
   double duration_s = 0.0;
   std::uint64_t seed = 0;
+  std::vector<std::string> settings;  // --set KEY.PATH=YAML_VALUE, in order
   CLI::Option* duration_opt = nullptr;
   CLI::Option* seed_opt = nullptr;
 };
 
 int RunSimCommand(SimArgs& args) {
   if (*args.duration_opt) args.options.duration_s = args.duration_s;
-  if (*args.seed_opt) args.options.seed = args.seed;
+  std::vector<ScenarioOverride> overrides;
+  for (const std::string& setting : args.settings) {
+    const std::size_t equals = setting.find('=');
+    if (equals == std::string::npos || equals == 0) {
+      std::cerr << "error: --set " << setting << ": expected KEY.PATH=YAML_VALUE, e.g. --set human.participant=p3\n";
+      return kExitBadInput;
+    }
+    overrides.push_back({setting.substr(0, equals), setting.substr(equals + 1)});
+  }
+  // the scenario's own seed, so that the seeds derived from it (turntable, human) follow
+  if (*args.seed_opt) overrides.push_back({"seed", std::to_string(args.seed)});
   Scenario scenario;
   try {
-    scenario = LoadScenario(args.scenario_path);
+    scenario = LoadScenario(args.scenario_path, overrides);
   } catch (const ScenarioError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
@@ -59,7 +71,14 @@ Command AddSimCommand(CLI::App& app) {
   cmd->add_option("--frames", args->options.frames_dir, "write PNG frames into this folder");
   args->duration_opt = cmd->add_option("--duration", args->duration_s, "simulated seconds (overrides the scenario)")
                            ->check(CLI::PositiveNumber);
-  args->seed_opt = cmd->add_option("--seed", args->seed, "random seed (overrides the scenario)");
+  args->seed_opt = cmd->add_option("--seed", args->seed,
+                                   "random seed: sets the scenario's `seed` (after any --set), which every "
+                                   "random choice derives from");
+  cmd->add_option("--set", args->settings,
+                  "KEY.PATH=YAML_VALUE: change a scenario value before it is read, e.g. "
+                  "--set turntable.riders[0].radius_m=0.06 (repeatable, applied in order)")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_option("--json", args->options.json_path, "write a JSON summary");
   return {cmd, [args] { return RunSimCommand(*args); }};
 }

@@ -22,6 +22,14 @@ int main(int argc, char** argv) {
 
   const std::vector<cli::Command> commands = {
       cli::AddSimCommand(app),
+      cli::AddPlanCommand(app),
+      cli::AddDatasetCommand(app),
+      cli::AddRunCommand(app),
+      cli::AddTrainCommand(app),
+      cli::AddEvalEvaluatorCommand(app),
+      cli::AddCampaignCommand(app),
+      cli::AddCampaignMergeCommand(app),
+      cli::AddTrackCommand(app),
   };
 
   try {

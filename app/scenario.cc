@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <numbers>
 #include <limits>
@@ -444,12 +445,486 @@ JudgeSpec ReadJudge(const YamlValue& value, const std::vector<twin::ObjectConfig
   return spec;
 }
 
+
+// ---- closed-loop episodes (`vfas run`): method, latency, tracker, grasp, seed_proposal ----
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+constexpr char kDefaultWeightsPath[] = VFAS_SOURCE_DIR "/assets/models/vfas_evaluator_small.pt";
+
+EpisodeMethod ReadMethod(const YamlValue& value) {
+  try {
+    return ParseEpisodeMethod(value.AsString());
+  } catch (const std::invalid_argument& e) {
+    value.Fail(e.what());
+  }
+}
+
+LatencyModel ReadLatency(const YamlValue& value) {
+  try {
+    return LatencyModel::Parse(value.AsString());
+  } catch (const std::invalid_argument& e) {
+    value.Fail(e.what());
+  }
+}
+
+// Runs `validate` (a config's Validate()) and reports what it throws at `where`.
+template <typename Validate>
+void ValidateAt(const YamlValue& where, Validate validate) {
+  try {
+    validate();
+  } catch (const std::invalid_argument& e) {
+    where.Fail(e.what());
+  }
+}
+
+TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
+  const YamlMap map(value, {"evaluator", "weights", "adaptive_sampling", "motion_compensation",
+                            "predictor", "predictor_lead_s", "predictor_acceleration_mps2",
+                            "predictor_measurement_m", "num_draws", "translation_range_m",
+                            "pitch_range_deg", "yaw_range_deg", "growth_factor", "max_scale",
+                            "good_score", "noise_copies", "noise_stddev_m", "points_per_crop",
+                            "loop_period_s", "max_depth_samples", "motion_radius_m",
+                            "filter_min_cutoff_hz", "filter_beta"});
+  TrackerSpec spec;
+  core::VfasTrackerConfig& c = spec.config;
+  const auto evaluator = map.Find("evaluator");
+  if (evaluator) {
+    const std::string name = evaluator->AsString();
+    if (name == "geometric") {
+      spec.evaluator = EvaluatorKind::kGeometric;
+    } else if (name == "learned") {
+      spec.evaluator = EvaluatorKind::kLearned;
+    } else {
+      evaluator->Fail("unknown evaluator " + Quote(name) + " (known: geometric, learned)");
+    }
+  }
+  const auto weights = map.Find("weights");
+  if (weights && spec.evaluator != EvaluatorKind::kLearned) {
+    weights->Fail("only the learned evaluator takes weights (set evaluator: learned)");
+  }
+  if (weights) {
+    spec.weights_path = ReadExistingFile(*weights, search_dirs);
+  } else if (spec.evaluator == EvaluatorKind::kLearned) {
+    std::error_code error;
+    if (!fs::is_regular_file(kDefaultWeightsPath, error)) {
+      evaluator->Fail("the learned evaluator's default weights " + Quote(kDefaultWeightsPath) +
+                      " do not exist; give tracker.weights");
+    }
+    spec.weights_path = kDefaultWeightsPath;
+  }
+  if (const auto v = map.Find("adaptive_sampling")) c.adaptive_sampling = v->AsBool();
+  if (const auto v = map.Find("motion_compensation")) c.motion_compensation = v->AsBool();
+  if (const auto v = map.Find("predictor")) {
+    const std::string name = v->AsString();
+    if (name == "none") {
+      spec.predictor = PredictorKind::kNone;
+    } else if (name == "constant_velocity") {
+      spec.predictor = PredictorKind::kConstantVelocity;
+    } else if (name == "kalman") {
+      spec.predictor = PredictorKind::kKalman;
+    } else {
+      v->Fail("unknown predictor " + Quote(name) + " (known: none, constant_velocity, kalman)");
+    }
+  }
+  if (const auto v = map.Find("predictor_lead_s")) spec.predictor_lead_s = v->AsDouble(Interval::Closed(0.0, 1.0));
+  if (const auto v = map.Find("predictor_acceleration_mps2")) {
+    spec.predictor_acceleration_mps2 = v->AsDouble(Interval::OpenClosed(0.0, 100.0));
+  }
+  if (const auto v = map.Find("predictor_measurement_m")) {
+    spec.predictor_measurement_m = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  }
+  if (const auto v = map.Find("num_draws")) c.sampler.nominal_draws = v->AsInt(Interval::Closed(1, 1000));
+  if (const auto v = map.Find("translation_range_m")) {
+    c.sampler.translation_range_m = v->AsDouble(Interval::Closed(0.0, 0.2));
+  }
+  if (const auto v = map.Find("pitch_range_deg")) {
+    c.sampler.pitch_range_rad = v->AsDouble(Interval::Closed(0.0, 90.0)) * kRadPerDeg;
+  }
+  if (const auto v = map.Find("yaw_range_deg")) {
+    c.sampler.yaw_range_rad = v->AsDouble(Interval::Closed(0.0, 180.0)) * kRadPerDeg;
+  }
+  if (const auto v = map.Find("growth_factor")) c.sampler.growth_factor = v->AsDouble(Interval::Closed(1.0, 10.0));
+  if (const auto v = map.Find("max_scale")) c.sampler.max_scale = v->AsDouble(Interval::Closed(1.0, 10.0));
+  if (const auto v = map.Find("good_score")) c.sampler.good_score = v->AsDouble(Interval::Closed(-10.0, 1.0));
+  if (const auto v = map.Find("noise_copies")) c.scoring.noise_copies = v->AsInt(Interval::Closed(1, 64));
+  if (const auto v = map.Find("noise_stddev_m")) c.scoring.noise_stddev_m = v->AsDouble(Interval::Closed(0.0, 0.05));
+  if (const auto v = map.Find("points_per_crop")) c.crop.points_per_crop = v->AsInt(Interval::Closed(16, 100000));
+  if (const auto v = map.Find("loop_period_s")) c.loop_period_s = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  if (const auto v = map.Find("max_depth_samples")) {
+    c.max_depth_samples = v->AsInt(Interval::Closed(1, 10000000));
+  }
+  if (const auto v = map.Find("motion_radius_m")) c.motion.radius_m = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  if (const auto v = map.Find("filter_min_cutoff_hz")) {
+    const double hz = v->AsDouble(Interval::OpenClosed(0.0, 1000.0));
+    c.filter.position.min_cutoff_hz = hz;
+    c.filter.rotation.min_cutoff_hz = hz;
+  }
+  if (const auto v = map.Find("filter_beta")) c.filter.position.beta = v->AsDouble(Interval::AtLeast(0.0));
+  ValidateAt(map.value(), [&] { c.Validate(); });
+  return spec;
+}
+
+GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
+  GraspSpec spec;
+  spec.mode = has_human ? GraspMode::kHandover : GraspMode::kStatic;
+  std::optional<YamlMap> map;
+  if (value) {
+    map.emplace(*value, std::vector<std::string_view>{
+                            "mode", "settle_s", "final_human_margin_m", "handover_seed_distance_m",
+                            "handover_init_min_score", "servo_start_min_score", "track_min_score",
+                            "lost_track_timeout_s", "max_reacquisitions", "pregrasp_offset_m",
+                            "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
+                            "reached_iterations", "final_tolerance_m", "final_tolerance_deg",
+                            "final_approach_timeout_s", "close_timeout_s", "grasp_speed_mps",
+                            "grasp_force_n", "max_empty_grasp_retries", "lift_height_m",
+                            "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
+                            "grasp_deadline_s", "servo_speed_mps", "approach_speed_mps",
+                            "lift_speed_mps", "back_off_speed_mps"});
+    if (const auto v = map->Find("mode")) {
+      const std::string name = v->AsString();
+      if (name == "handover") {
+        if (!has_human) v->Fail("mode handover needs a `human` section");
+        spec.mode = GraspMode::kHandover;
+      } else if (name == "static") {
+        spec.mode = GraspMode::kStatic;
+      } else {
+        v->Fail("unknown mode " + Quote(name) + " (known: handover, static)");
+      }
+    }
+  }
+  core::GraspStateMachineConfig& c = spec.config;
+  c = spec.mode == GraspMode::kHandover ? core::GraspStateMachineConfig::Handover()
+                                        : core::GraspStateMachineConfig();
+  if (!map) return spec;
+  const auto number = [&](std::string_view key, double* field, const Interval& range) {
+    if (const auto v = map->Find(key)) *field = v->AsDouble(range);
+  };
+  const auto degrees = [&](std::string_view key, double* field_rad) {
+    if (const auto v = map->Find(key)) *field_rad = v->AsDouble(Interval::OpenClosed(0.0, 180.0)) * kRadPerDeg;
+  };
+  const auto count = [&](std::string_view key, int* field, int min) {
+    if (const auto v = map->Find(key)) *field = v->AsInt(Interval::Closed(min, 1000));
+  };
+  const Interval budget = Interval::OpenClosed(0.0, 3600.0);
+  const Interval score = Interval::Closed(-10.0, 1.0);
+  number("settle_s", &spec.settle_s, Interval::Closed(0.0, 60.0));
+  number("final_human_margin_m", &spec.final_human_margin_m, Interval::Closed(0.0, 0.5));
+  number("handover_seed_distance_m", &c.handover_seed_distance_m, Interval::OpenClosed(0.0, 1.0));
+  number("handover_init_min_score", &c.handover_init_min_score, score);
+  number("servo_start_min_score", &c.servo_start_min_score, score);
+  number("track_min_score", &c.track_min_score, score);
+  number("lost_track_timeout_s", &c.lost_track_timeout_s, budget);
+  count("max_reacquisitions", &c.max_reacquisitions, 0);
+  number("pregrasp_offset_m", &c.pregrasp_offset_m, Interval::OpenClosed(0.0, 0.5));
+  number("reached_tolerance_m", &c.reached_tolerance_m, Interval::OpenClosed(0.0, 0.5));
+  degrees("reached_tolerance_deg", &c.reached_tolerance_rad);
+  number("reached_min_score", &c.reached_min_score, score);
+  count("reached_iterations", &c.reached_iterations, 1);
+  number("final_tolerance_m", &c.final_tolerance_m, Interval::OpenClosed(0.0, 0.5));
+  degrees("final_tolerance_deg", &c.final_tolerance_rad);
+  number("final_approach_timeout_s", &c.final_approach_timeout_s, budget);
+  number("close_timeout_s", &c.close_timeout_s, budget);
+  number("grasp_speed_mps", &c.grasp_speed_mps, Interval::OpenClosed(0.0, 0.2));
+  number("grasp_force_n", &c.grasp_force_n, Interval::OpenClosed(0.0, 70.0));
+  count("max_empty_grasp_retries", &c.max_empty_grasp_retries, 0);
+  number("lift_height_m", &c.lift_height_m, Interval::OpenClosed(0.0, 1.0));
+  number("back_off_distance_m", &c.back_off_distance_m, Interval::OpenClosed(0.0, 1.0));
+  number("timeout_s", &c.timeout_s, budget);
+  number("pregrasp_timeout_s", &c.pregrasp_timeout_s, budget);
+  number("grasp_deadline_s", &c.grasp_deadline_s, budget);
+  number("servo_speed_mps", &c.servo_speed_mps, Interval::OpenClosed(0.0, 1.7));
+  number("approach_speed_mps", &c.approach_speed_mps, Interval::OpenClosed(0.0, 1.7));
+  number("lift_speed_mps", &c.lift_speed_mps, Interval::OpenClosed(0.0, 1.7));
+  number("back_off_speed_mps", &c.back_off_speed_mps, Interval::OpenClosed(0.0, 1.7));
+  ValidateAt(map->value(), [&] { c.Validate(); });
+  return spec;
+}
+
+SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
+  const YamlMap map(value, {"camera", "depth_noise_base_m", "depth_noise_quadratic_per_m",
+                            "min_range_m", "max_range_m", "noise", "time_s", "view_distance_m",
+                            "calibration_translation_sigma_m", "calibration_rotation_sigma_deg",
+                            "grasp_translation_sigma_m", "grasp_rotation_sigma_deg", "num_points",
+                            "num_rotations", "depths_m", "max_approach_tilt_deg",
+                            "antipodal_cone_deg", "max_feasibility_checks", "feasibility_weight"});
+  SeedProposalSpec spec;
+  if (const auto v = map.Find("camera")) spec.camera = ReadViewCamera(*v);
+  twin::WristCameraConfig& d = spec.depth;
+  if (const auto v = map.Find("noise")) d.noise = v->AsBool();
+  if (const auto v = map.Find("depth_noise_base_m")) d.depth_noise_base_m = v->AsDouble(Interval::AtLeast(0.0));
+  if (const auto v = map.Find("depth_noise_quadratic_per_m")) {
+    d.depth_noise_quadratic_per_m = v->AsDouble(Interval::AtLeast(0.0));
+  }
+  const auto min_range = map.Find("min_range_m");
+  const auto max_range = map.Find("max_range_m");
+  if (min_range) d.min_range_m = min_range->AsDouble(Interval::GreaterThan(0.0));
+  if (max_range) d.max_range_m = max_range->AsDouble(Interval::GreaterThan(0.0));
+  if (d.max_range_m <= d.min_range_m) {
+    (max_range ? *max_range : min_range ? *min_range : map.value())
+        .Fail("max_range_m (" + FormatNumber(d.max_range_m) + ") must be greater than min_range_m (" +
+              FormatNumber(d.min_range_m) + ")");
+  }
+  if (const auto v = map.Find("time_s")) spec.time_s = v->AsDouble(Interval::Closed(0.0, 3600.0));
+  if (const auto v = map.Find("view_distance_m")) spec.view_distance_m = v->AsDouble(Interval::Closed(0.0, 1.0));
+  if (const auto v = map.Find("calibration_translation_sigma_m")) {
+    spec.calibration_translation_sigma_m = v->AsDouble(Interval::Closed(0.0, 0.5));
+  }
+  if (const auto v = map.Find("calibration_rotation_sigma_deg")) {
+    spec.calibration_rotation_sigma_deg = v->AsDouble(Interval::Closed(0.0, 90.0));
+  }
+  if (const auto v = map.Find("grasp_translation_sigma_m")) {
+    spec.grasp_translation_sigma_m = v->AsDouble(Interval::Closed(0.0, 0.5));
+  }
+  if (const auto v = map.Find("grasp_rotation_sigma_deg")) {
+    spec.grasp_rotation_sigma_deg = v->AsDouble(Interval::Closed(0.0, 90.0));
+  }
+  core::SeedProposerConfig& p = spec.proposer;
+  if (const auto v = map.Find("num_points")) p.num_points = v->AsInt(Interval::Closed(1, 100000));
+  if (const auto v = map.Find("num_rotations")) p.num_rotations = v->AsInt(Interval::Closed(1, 360));
+  if (const auto v = map.Find("depths_m")) p.depths_m = v->AsDoubles(1, 16, Interval::Closed(-0.1, 0.1));
+  if (const auto v = map.Find("max_approach_tilt_deg")) {
+    p.max_approach_tilt_deg = v->AsDouble(Interval::OpenClosed(0.0, 180.0));
+  }
+  if (const auto v = map.Find("antipodal_cone_deg")) p.antipodal_cone_deg = v->AsDouble(Interval::OpenClosed(0.0, 90.0));
+  if (const auto v = map.Find("max_feasibility_checks")) {
+    p.max_feasibility_checks = v->AsInt(Interval::Closed(1, 100000));
+  }
+  if (const auto v = map.Find("feasibility_weight")) p.feasibility_weight = v->AsDouble(Interval::Closed(0.0, 1.0));
+  ValidateAt(map.value(), [&] { p.Validate(); });
+  return spec;
+}
+
+// ---- end of the closed-loop block ----
+
+// ---- collision-aware replanning (`vfas plan`) ----
+
+PlannerSpec ReadPlanner(const YamlValue& value) {
+  const YamlMap map(value, {"margin_m", "human_margin_m", "self_margin_m", "control_rate_hz",
+                            "max_speed_mps", "slowdown_distance_m", "replan_time_s"});
+  PlannerSpec spec;
+  if (const auto v = map.Find("margin_m")) spec.margin_m = v->AsDouble(Interval::Closed(0.0, 0.2));
+  if (const auto v = map.Find("human_margin_m")) spec.human_margin_m = v->AsDouble(Interval::Closed(0.0, 0.5));
+  if (const auto v = map.Find("self_margin_m")) spec.self_margin_m = v->AsDouble(Interval::Closed(0.0, 0.1));
+  if (const auto v = map.Find("control_rate_hz")) spec.control_rate_hz = v->AsDouble(Interval::Closed(10.0, 1000.0));
+  // FACTS.md §3: the Panda's Cartesian speed limit
+  if (const auto v = map.Find("max_speed_mps")) spec.max_speed_mps = v->AsDouble(Interval::OpenClosed(0.0, 1.7));
+  if (const auto v = map.Find("slowdown_distance_m")) {
+    spec.slowdown_distance_m = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  }
+  if (const auto v = map.Find("replan_time_s")) spec.replan_time_s = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  return spec;
+}
+
+std::vector<ObstacleBox> ReadObstacles(const YamlValue& value) {
+  std::vector<ObstacleBox> obstacles;
+  for (const YamlValue& element : value.AsSequence()) {
+    const YamlMap map(element, {"name", "size_m", "pose", "color", "friction"});
+    ObstacleBox box;
+    const YamlValue name = map.Get("name");
+    box.name = ReadNonEmptyString(name);
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      if (obstacles[i].name == box.name) {
+        name.Fail("duplicate obstacle name " + Quote(box.name) + " (also obstacles[" + std::to_string(i) + "])");
+      }
+    }
+    const std::vector<double> size = map.Get("size_m").AsDoubles(3, Interval::OpenClosed(0.0, 10.0));
+    box.size_m = {size[0], size[1], size[2]};
+    if (const auto v = map.Find("pose")) box.T_world_box = ReadPose(*v);
+    if (const auto v = map.Find("color")) box.color = ReadColor(*v);
+    if (const auto v = map.Find("friction")) box.friction = v->AsDouble(kFriction);
+    obstacles.push_back(box);
+  }
+  return obstacles;
+}
+
+// A `waypoints` sequence: each element's `time_s` (>= 0, strictly increasing) and the rest of
+// its keys through `read` (which gets the element's map and the waypoint index).
+template <typename Waypoint, typename ReadRest>
+std::vector<Waypoint> ReadTimedWaypoints(const YamlValue& value, std::vector<std::string_view> keys,
+                                         ReadRest read) {
+  keys.push_back("time_s");
+  std::vector<Waypoint> waypoints;
+  const std::vector<YamlValue> elements = value.AsSequence();
+  if (elements.empty()) value.Fail("expected at least one waypoint");
+  for (const YamlValue& element : elements) {
+    const YamlMap map(element, keys);
+    Waypoint waypoint;
+    const YamlValue time = map.Get("time_s");
+    waypoint.time_s = time.AsDouble(Interval::Closed(0.0, 3600.0));
+    if (!waypoints.empty() && waypoint.time_s <= waypoints.back().time_s) {
+      time.Fail(FormatNumber(waypoint.time_s) + " is not after the previous waypoint's time (" +
+                FormatNumber(waypoints.back().time_s) + "); times must increase");
+    }
+    read(map, &waypoint);
+    waypoints.push_back(waypoint);
+  }
+  return waypoints;
+}
+
+GoalScript ReadGoal(const YamlValue& value, const std::vector<twin::ObjectConfig>& objects) {
+  const YamlMap map(value, {"target", "tolerance_m", "tolerance_deg", "waypoints"});
+  GoalScript goal;
+  if (const auto v = map.Find("target")) {
+    goal.target = ReadNonEmptyString(*v);
+    FindObject(objects, goal.target, *v);
+  }
+  if (const auto v = map.Find("tolerance_m")) goal.tolerance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
+  if (const auto v = map.Find("tolerance_deg")) {
+    goal.tolerance_rad = v->AsDouble(Interval::OpenClosed(0.0, 180.0)) * std::numbers::pi / 180.0;
+  }
+  goal.waypoints = ReadTimedWaypoints<GoalWaypoint>(
+      map.Get("waypoints"), {"pose", "target_contact"}, [&](const YamlMap& w, GoalWaypoint* waypoint) {
+        waypoint->T_world_goal = ReadPose(w.Get("pose"));
+        if (const auto v = w.Find("target_contact")) {
+          waypoint->target_contact = v->AsBool();
+          if (waypoint->target_contact && goal.target.empty()) {
+            v->Fail("target_contact needs goal.target (the object that may touch the fingers)");
+          }
+        }
+      });
+  return goal;
+}
+
+HumanArmScript ReadHumanArm(const YamlValue& value) {
+  const YamlMap map(value, {"shoulder_m", "waypoints"});
+  HumanArmScript arm;
+  if (const auto v = map.Find("shoulder_m")) arm.p_world_shoulder_m = ReadVector3(*v);
+  arm.waypoints = ReadTimedWaypoints<HandWaypoint>(
+      map.Get("waypoints"), {"pose"},
+      [](const YamlMap& w, HandWaypoint* waypoint) { waypoint->T_world_hand = ReadPose(w.Get("pose")); });
+  return arm;
+}
+
+// `planner`, `obstacles`, `goal`, `human_arm` of the document's map into scenario->replan.
+void ReadReplanSections(const YamlMap& map, Scenario* scenario) {
+  ReplanSpec& spec = scenario->replan;
+  if (const auto v = map.Find("planner")) spec.planner = ReadPlanner(*v);
+  if (const auto v = map.Find("obstacles")) spec.obstacles = ReadObstacles(*v);
+  if (const auto v = map.Find("goal")) spec.goal = ReadGoal(*v, scenario->objects);
+  if (const auto v = map.Find("human_arm")) spec.human_arm = ReadHumanArm(*v);
+}
+
+// ---- end of the replanning block ----
+
+// ---- backends (`backend`, `replay`, `live`) ----
+
+// The absolute path of a recording folder named by `value` (relative to the scenario's
+// directory, then to the source tree); it must hold rgb.txt, depth.txt and camera.yaml.
+std::string ReadRecordingDir(const YamlValue& value, const SearchDirs& search_dirs) {
+  const std::string text = ReadNonEmptyString(value);
+  const fs::path path(text);
+  std::vector<fs::path> candidates;
+  if (path.is_absolute()) {
+    candidates.push_back(path);
+  } else {
+    for (const fs::path& dir : search_dirs) candidates.push_back(dir / path);
+  }
+  std::vector<std::string> tried;
+  for (const fs::path& candidate : candidates) {
+    std::error_code error;
+    if (!fs::is_directory(candidate, error)) {
+      tried.push_back(Quote(candidate.lexically_normal().string()));
+      continue;
+    }
+    for (const char* file : {hw::kRgbListFile, hw::kDepthListFile, hw::kCameraFile}) {
+      if (!fs::is_regular_file(candidate / file, error)) {
+        value.Fail(Quote(candidate.lexically_normal().string()) + " is not a recording: it has no " + file +
+                   " (docs/hardware.md describes the layout)");
+      }
+    }
+    return fs::absolute(candidate).lexically_normal().string();
+  }
+  value.Fail("cannot find recording folder " + Quote(text) + " (tried " + Join(tried) + ")");
+}
+
+ReplaySpec ReadReplay(const YamlValue& value, const SearchDirs& search_dirs) {
+  const YamlMap map(value, {"path", "rate"});
+  ReplaySpec spec;
+  spec.path = ReadRecordingDir(map.Get("path"), search_dirs);
+  if (const auto v = map.Find("rate")) {
+    try {
+      spec.rate = hw::ParseReplayRate(v->AsString());
+    } catch (const std::invalid_argument& e) {
+      v->Fail(e.what());
+    }
+  }
+  return spec;
+}
+
+LiveSpec ReadLive(const YamlValue& value) {
+  const YamlMap map(value, {"camera", "robot", "robot_ip", "dry_run", "camera_serial", "width", "height", "fps",
+                            "realtime", "gripper", "max_frame_age_s", "max_tracker_stall_s", "limit_fraction"});
+  LiveSpec spec;
+  if (const auto v = map.Find("camera")) {
+    spec.camera = v->AsString();
+    if (spec.camera != "realsense") v->Fail("unknown camera " + Quote(spec.camera) + " (known: realsense)");
+  }
+  if (const auto v = map.Find("robot")) {
+    spec.robot = v->AsString();
+    if (spec.robot != "franka") v->Fail("unknown robot " + Quote(spec.robot) + " (known: franka)");
+  }
+  spec.franka.robot_ip = ReadNonEmptyString(map.Get("robot_ip"));
+  if (const auto v = map.Find("dry_run")) spec.dry_run = v->AsBool();
+  if (const auto v = map.Find("camera_serial")) spec.realsense.serial = ReadNonEmptyString(*v);
+  if (const auto v = map.Find("width")) spec.realsense.width = v->AsInt(kImageSize);
+  if (const auto v = map.Find("height")) spec.realsense.height = v->AsInt(kImageSize);
+  if (const auto v = map.Find("fps")) spec.realsense.fps = v->AsInt(Interval::Closed(1, 300));
+  if (const auto v = map.Find("realtime")) spec.franka.realtime = v->AsBool();
+  if (const auto v = map.Find("gripper")) spec.franka.gripper = v->AsBool();
+  if (const auto v = map.Find("max_frame_age_s")) {
+    spec.watchdog.max_frame_age_s = v->AsDouble(Interval::OpenClosed(0.0, 10.0));
+  }
+  if (const auto v = map.Find("max_tracker_stall_s")) {
+    spec.watchdog.max_tracker_stall_s = v->AsDouble(Interval::OpenClosed(0.0, 10.0));
+  }
+  if (const auto v = map.Find("limit_fraction")) spec.limit_fraction = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  ValidateAt(map.value(), [&] {
+    spec.realsense.Validate();
+    spec.franka.Validate();
+    spec.watchdog.Validate();
+  });
+  return spec;
+}
+
+// `backend`, `replay` and `live` of the document's map into scenario->backend.
+void ReadBackendSections(const YamlMap& map, const SearchDirs& search_dirs, Scenario* scenario) {
+  BackendSpec& spec = scenario->backend;
+  const auto kind = map.Find("backend");
+  if (kind) {
+    try {
+      spec.kind = ParseBackendKind(kind->AsString());
+    } catch (const std::invalid_argument& e) {
+      kind->Fail(e.what());
+    }
+  }
+  const auto replay = map.Find("replay");
+  const auto live = map.Find("live");
+  if (replay && spec.kind != BackendKind::kReplay) replay->Fail("only `backend: replay` takes this section");
+  if (live && spec.kind != BackendKind::kLive) live->Fail("only `backend: live` takes this section");
+  if (spec.kind == BackendKind::kReplay) {
+    if (!replay) kind->Fail("backend replay needs a `replay` section with the recording's `path`");
+    spec.replay = ReadReplay(*replay, search_dirs);
+  }
+  if (spec.kind == BackendKind::kLive) {
+    if (!live) kind->Fail("backend live needs a `live` section with at least `robot_ip`");
+    spec.live = ReadLive(*live);
+  }
+}
+
+// ---- end of the backends block ----
+
 // The whole document; `default_name` is used when it has no `name`.
 Scenario ReadScenario(const YamlValue& root, const std::string& default_name,
                       const SearchDirs& search_dirs) {
   const YamlMap map(root, {"name", "seed", "duration_s", "physics", "robot", "table", "objects",
                            "wrist_camera", "view_camera", "render", "trajectory", "turntable",
-                           "human", "judge", "output"});
+                           "human", "judge", "output",
+                           // closed-loop episodes (`vfas run`)
+                           "method", "latency", "tracker", "grasp", "seed_proposal",
+                           // collision-aware replanning (`vfas plan`)
+                           "planner", "obstacles", "goal", "human_arm",
+                           // backends
+                           "backend", "replay", "live"});
   Scenario scenario;
   scenario.name = default_name;
   scenario.robot = DefaultRobot();
@@ -473,6 +948,15 @@ Scenario ReadScenario(const YamlValue& root, const std::string& default_name,
   if (const auto v = map.Find("human")) scenario.human = ReadHuman(*v, scenario.objects);
   if (const auto v = map.Find("judge")) scenario.judge = ReadJudge(*v, scenario.objects);
   if (const auto v = map.Find("output")) scenario.output = ReadOutput(*v);
+  // closed-loop episodes (`vfas run`)
+  if (const auto v = map.Find("method")) scenario.method = ReadMethod(*v);
+  if (const auto v = map.Find("latency")) scenario.latency = ReadLatency(*v);
+  if (const auto v = map.Find("tracker")) scenario.tracker = ReadTracker(*v, search_dirs);
+  const auto grasp = map.Find("grasp");
+  scenario.grasp = ReadGrasp(grasp ? &*grasp : nullptr, scenario.human.has_value());
+  if (const auto v = map.Find("seed_proposal")) scenario.seed_proposal = ReadSeedProposal(*v);
+  ReadReplanSections(map, &scenario);
+  ReadBackendSections(map, search_dirs, &scenario);
   return scenario;
 }
 
@@ -557,6 +1041,102 @@ std::string ReadScenarioFile(const std::string& path) {
 }
 
 }  // namespace
+
+// ---- closed-loop episodes (`vfas run`) ----
+
+const char* EpisodeMethodName(EpisodeMethod method) {
+  switch (method) {
+    case EpisodeMethod::kVfas: return "vfas";
+    case EpisodeMethod::kOpenLoop: return "open_loop";
+  }
+  return "unknown";
+}
+
+EpisodeMethod ParseEpisodeMethod(const std::string& name) {
+  if (name == "vfas") return EpisodeMethod::kVfas;
+  if (name == "open_loop") return EpisodeMethod::kOpenLoop;
+  throw std::invalid_argument("unknown method " + Quote(name) + " (known: vfas, open_loop)");
+}
+
+LatencyModel LatencyModel::Parse(const std::string& text) {
+  const auto fail = [&text]() -> LatencyModel {
+    throw std::invalid_argument("bad latency " + Quote(text) +
+                                " (expected 'measured', or 'fixed:' and a duration in (0, 10] s with a unit, "
+                                "e.g. 'fixed:50ms' or 'fixed:0.05s')");
+  };
+  if (text == "measured") return {};
+  constexpr std::string_view kFixed = "fixed:";
+  if (text.rfind(kFixed, 0) != 0) return fail();
+  std::string rest = text.substr(kFixed.size());
+  double unit_s = 0.0;
+  if (rest.size() > 2 && rest.compare(rest.size() - 2, 2, "ms") == 0) {
+    unit_s = 1e-3;
+    rest.resize(rest.size() - 2);
+  } else if (rest.size() > 1 && rest.back() == 's') {
+    unit_s = 1.0;
+    rest.pop_back();
+  } else {
+    return fail();
+  }
+  if (rest.empty() || rest.find_first_not_of("0123456789.") != std::string::npos) return fail();
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(rest.c_str(), &end);
+  if (errno != 0 || end != rest.c_str() + rest.size()) return fail();
+  const double seconds = value * unit_s;
+  if (!(seconds > 0.0 && seconds <= 10.0)) return fail();
+  LatencyModel model;
+  model.kind = Kind::kFixed;
+  model.fixed_s = seconds;
+  return model;
+}
+
+std::string LatencyModel::ToString() const {
+  if (kind == Kind::kMeasured) return "measured";
+  return "fixed:" + FormatNumber(fixed_s * 1e3) + "ms";
+}
+
+twin::ViewCameraConfig SeedProposalSpec::DefaultSceneCamera() {
+  twin::ViewCameraConfig camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.hfov_deg = 69.0;  // a RealSense D435's colour field of view
+  camera.eye_m = {1.25, -0.55, 0.75};
+  camera.target_m = {0.55, 0.0, 0.05};
+  camera.up = {0.0, 0.0, 1.0};
+  return camera;
+}
+
+twin::WristCameraConfig SeedProposalSpec::DefaultSceneDepth() {
+  twin::WristCameraConfig depth;
+  depth.min_range_m = 0.2;
+  depth.max_range_m = 3.0;
+  depth.depth_noise_base_m = 0.001;  // σ(1.1 m) ≈ 3.4 mm
+  depth.depth_noise_quadratic_per_m = 0.002;
+  return depth;
+}
+
+// ---- end of the closed-loop block ----
+
+// ---- backends ----
+
+const char* BackendKindName(BackendKind kind) {
+  switch (kind) {
+    case BackendKind::kTwin: return "twin";
+    case BackendKind::kReplay: return "replay";
+    case BackendKind::kLive: return "live";
+  }
+  return "unknown";
+}
+
+BackendKind ParseBackendKind(const std::string& name) {
+  if (name == "twin") return BackendKind::kTwin;
+  if (name == "replay") return BackendKind::kReplay;
+  if (name == "live") return BackendKind::kLive;
+  throw std::invalid_argument("unknown backend " + Quote(name) + " (known: twin, replay, live)");
+}
+
+// ---- end of the backends block ----
 
 std::uint64_t DeriveSeed(std::uint64_t scenario_seed, std::uint64_t stream) {
   std::uint64_t z = scenario_seed + 0x9E3779B97F4A7C15ull * (stream + 1);

@@ -11,44 +11,17 @@
 #include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
+#include "app/episode_runner.h"
 #include "app/joint_script.h"
 #include "app/video.h"
 #include "humansim/human_sim.h"
 #include "humansim/judge.h"
-#include "humansim/participant.h"
 #include "humansim/turntable.h"
 #include "twin/sim_camera.h"
-#include "twin/twin_scene.h"
 
 namespace vfas::app {
 
 namespace {
-
-nlohmann::json PoseJson(const Eigen::Isometry3d& T) {
-  const Eigen::Quaterniond q(T.rotation());
-  const Eigen::Vector3d p = T.translation();
-  return {{"xyz", {p.x(), p.y(), p.z()}}, {"quat_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
-}
-
-nlohmann::json JudgeJson(const humansim::JudgeResult& r) {
-  nlohmann::json j = {{"outcome", r.outcome_name},
-                      {"start_time_s", r.start_time_s},
-                      {"end_time_s", r.end_time_s},
-                      {"total_time_s", r.total_time_s},
-                      {"object_was_held", r.object_was_held}};
-  j["time_to_grasp_s"] = r.time_to_grasp_s ? nlohmann::json(*r.time_to_grasp_s) : nlohmann::json();
-  j["time_to_success_s"] = r.time_to_success_s ? nlohmann::json(*r.time_to_success_s) : nlohmann::json();
-  if (!r.failure_detail.empty()) {
-    const Eigen::Vector3d& p = r.failure_point_world_m;
-    j["failure"] = {{"detail", r.failure_detail},
-                    {"robot_link", r.failure_robot_link},
-                    {"other_body", r.failure_other_body},
-                    {"point_world_m", {p.x(), p.y(), p.z()}},
-                    {"force_n", r.failure_force_n}};
-  }
-  j["max_human_contact_force_n"] = r.max_human_contact_force_n;
-  return j;
-}
 
 std::vector<double> ToStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
 
@@ -81,39 +54,13 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
   const bool render = !options.video_path.empty() || !options.frames_dir.empty();
 
   const auto wall_start = std::chrono::steady_clock::now();
-  twin::TwinScene scene(scenario.physics, scenario.robot, scenario.table, scenario.objects);
-  twin::SimWorld& world = scene.world();
-  twin::SimRobot& robot = scene.robot();
+  EpisodeScene episode(scenario, duration_s, seed);
+  twin::SimWorld& world = episode.world();
+  twin::SimRobot& robot = episode.robot();
   const JointScriptPlayer player(world, scenario.trajectory, robot, robot.gripper());
-  std::unique_ptr<humansim::Turntable> turntable;
-  if (scenario.turntable) turntable = std::make_unique<humansim::Turntable>(world, scenario.turntable->config);
-  std::unique_ptr<humansim::HumanSim> human;
-  if (scenario.human) {
-    twin::SimObject& object = *world.FindObject(scenario.human->object);
-    humansim::HandoverSite site;
-    site.T_world_tcp = robot.T_world_link("panda_hand_tcp");
-    site.u_world_human = scenario.human->u_world_human;
-    const humansim::HandoverPlan plan =
-        humansim::MakeHandoverPlan(humansim::StudyParticipant(scenario.human->participant), object.model(), site,
-                                   duration_s, DeriveSeed(seed, kHumanSeedStream));
-    humansim::HumanSimConfig config;
-    config.hand = plan.hand;
-    human = std::make_unique<humansim::HumanSim>(world, robot, object, config, plan.grip, plan.Trajectory());
-  }
-  std::unique_ptr<humansim::EpisodeJudge> judge;
-  if (scenario.judge) {
-    std::vector<const btCollisionObject*> supports;
-    if (world.table()) supports.push_back(world.table());
-    if (turntable) {
-      supports.push_back(turntable->disc());
-      if (turntable->base()) supports.push_back(turntable->base());
-    }
-    judge = std::make_unique<humansim::EpisodeJudge>(world, robot, *world.FindObject(scenario.judge->target),
-                                                     supports,
-                                                     human ? human->hand().collision_objects()
-                                                           : std::vector<const btCollisionObject*>{},
-                                                     scenario.judge->config);
-  }
+  humansim::Turntable* turntable = episode.turntable();
+  humansim::HumanSim* human = episode.human();
+  humansim::EpisodeJudge* judge = episode.judge();
 
   std::unique_ptr<twin::SceneRenderer> renderer;
   std::unique_ptr<twin::SimWristCamera> wrist;
@@ -151,9 +98,8 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
       ++frames;
     }
     if (i == steps) break;
-    if (judge && human) judge->SetHumanGripping(human->gripping());
     const auto t0 = std::chrono::steady_clock::now();
-    world.Step();
+    episode.Step();
     physics_wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

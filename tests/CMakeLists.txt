@@ -22,8 +22,11 @@ find_library(VFAS_KDL_PARSER_LIB kdl_parser REQUIRED)
 find_library(VFAS_OROCOS_KDL_LIB orocos-kdl REQUIRED)
 
 vfas_test_folder(core vfas_core)
+vfas_test_folder(core_learned vfas_core_learned vfas_torch)
 vfas_test_folder(twin vfas_twin urdfdom::urdfdom_model ${VFAS_KDL_PARSER_LIB} ${VFAS_OROCOS_KDL_LIB})
 vfas_test_folder(humansim vfas_humansim)
+vfas_test_folder(hw vfas_hw vfas_twin)  # the record-and-replay test drives a twin episode
+vfas_test_folder(planner vfas_planner vfas_humansim vfas_twin urdfdom::urdfdom_model ${VFAS_KDL_PARSER_LIB} ${VFAS_OROCOS_KDL_LIB})
 vfas_test_folder(app vfas_app)
 if(TARGET app_tests)
   add_dependencies(app_tests vfas)

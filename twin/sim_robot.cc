@@ -489,7 +489,8 @@ core::JointState SimRobot::ReadState() const {
     const Joint& j = *arm_[static_cast<size_t>(i)];
     s.q[i] = multibody_->getJointPos(j.link);
     s.qd[i] = multibody_->getJointVel(j.link);
-    s.tau[i] = j.motor->getAppliedImpulse(0) / dt;
+    // the motors' impulse buffers exist from the first step on
+    s.tau[i] = world_.step_count() > 0 ? j.motor->getAppliedImpulse(0) / dt : 0.0;
   }
   s.timestamp_s = world_.time_s();
   return s;

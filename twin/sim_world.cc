@@ -253,20 +253,32 @@ void SimWorld::AddTable(const TableConfig& config) {
     s << "SimWorld: table size must be positive and finite, got " << config.size_m.transpose();
     throw std::invalid_argument(s.str());
   }
-  const Shape box = Shape::Box(0.5 * config.size_m, Eigen::Isometry3d::Identity(), config.color);
+  Eigen::Isometry3d T_world_table = Eigen::Isometry3d::Identity();
+  T_world_table.translation() = config.top_center_m - Eigen::Vector3d(0, 0, 0.5 * config.size_m.z());
+  table_ = AddStaticBox(config.size_m, T_world_table, config.friction, config.color);
+}
+
+const btCollisionObject* SimWorld::AddStaticBox(const Eigen::Vector3d& size_m, const Eigen::Isometry3d& T_world_box,
+                                                double friction, Rgba color) {
+  if (!size_m.allFinite() || (size_m.array() <= 0.0).any() || !T_world_box.matrix().allFinite()) {
+    std::ostringstream s;
+    s << "SimWorld: static box size must be positive and finite and its pose finite, got size "
+      << size_m.transpose();
+    throw std::invalid_argument(s.str());
+  }
+  const Shape box = Shape::Box(0.5 * size_m, Eigen::Isometry3d::Identity(), color);
   btCollisionShape* shape = MakeCollisionShape({box}, Eigen::Isometry3d::Identity());
   auto body = std::make_unique<btCollisionObject>();
   body->setCollisionShape(shape);
-  Eigen::Isometry3d T_world_table = Eigen::Isometry3d::Identity();
-  T_world_table.translation() = config.top_center_m - Eigen::Vector3d(0, 0, 0.5 * config.size_m.z());
-  body->setWorldTransform(ToBullet(T_world_table));
-  body->setFriction(config.friction);
+  body->setWorldTransform(ToBullet(T_world_box));
+  body->setFriction(friction);
   body->setRollingFriction(0.0005);
   dynamics_world_->addCollisionObject(body.get(), kGroupStatic,
                                       kGroupRobot | kGroupObject | kGroupHuman);
-  table_ = body.get();
-  AddVisual({table_, Eigen::Isometry3d::Identity(), box});
+  const btCollisionObject* added = body.get();
+  AddVisual({added, Eigen::Isometry3d::Identity(), box});
   bullet_parts_->bodies.push_back(std::move(body));
+  return added;
 }
 
 SimObject& SimWorld::AddObject(const std::string& name, ObjectModel model,

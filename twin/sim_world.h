@@ -114,6 +114,11 @@ class SimWorld final {
 
   /// Adds the static table.
   void AddTable(const TableConfig& config);
+  /// Adds a static box (shelf board, wall) of full edge lengths `size_m` centred at
+  /// T_world_box, colliding like the table, drawn in `color`. Returns its collision object.
+  /// Throws std::invalid_argument on a size that is not positive and finite, or a non-finite pose.
+  const btCollisionObject* AddStaticBox(const Eigen::Vector3d& size_m, const Eigen::Isometry3d& T_world_box,
+                                        double friction, Rgba color);
 
   /// Adds a free object. Its body frame is its centre of mass and principal axes; the
   /// object's own frame (model geometry) sits at T_com_object in it. Throws

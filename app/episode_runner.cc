@@ -1,0 +1,834 @@
+#include "app/episode_runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <numeric>
+#include <stdexcept>
+#include <unordered_set>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "app/episode_video.h"
+#include "app/plan_runner.h"
+#include "app/seed_proposal.h"
+#include "core/grasp_crop.h"
+#include "core/geometric_evaluator.h"
+#include "core/grasp_predictor.h"
+#include "core/grasp_state_machine.h"
+#include "core/learned/learned_evaluator.h"
+#include "core/vfas_tracker.h"
+#include "humansim/human_hand.h"
+#include "humansim/participant.h"
+#include "planner/collision_world.h"
+#include "planner/goal_wrapper.h"
+#include "planner/kinematics.h"
+#include "twin/sim_camera.h"
+
+namespace vfas::app {
+
+// ---------------------------------------------------------------------------------------------
+// EpisodeScene
+
+namespace {
+
+std::unique_ptr<humansim::HumanSim> MakeHuman(const Scenario& scenario, twin::SimWorld& world,
+                                              const twin::SimRobot& robot, double duration_s,
+                                              std::uint64_t seed) {
+  if (!scenario.human) return nullptr;
+  twin::SimObject& object = *world.FindObject(scenario.human->object);
+  humansim::HandoverSite site;
+  site.T_world_tcp = robot.T_world_link("panda_hand_tcp");
+  site.u_world_human = scenario.human->u_world_human;
+  const humansim::HandoverPlan plan =
+      humansim::MakeHandoverPlan(humansim::StudyParticipant(scenario.human->participant), object.model(), site,
+                                 duration_s, DeriveSeed(seed, kHumanSeedStream));
+  humansim::HumanSimConfig config;
+  config.hand = plan.hand;
+  return std::make_unique<humansim::HumanSim>(world, robot, object, config, plan.grip, plan.Trajectory());
+}
+
+}  // namespace
+
+EpisodeScene::EpisodeScene(const Scenario& scenario, double duration_s, std::uint64_t seed)
+    : scene_(scenario.physics, scenario.robot, scenario.table, scenario.objects) {
+  twin::SimWorld& world = scene_.world();
+  std::vector<const btCollisionObject*> supports;
+  if (world.table()) supports.push_back(world.table());
+  for (const ObstacleBox& o : scenario.replan.obstacles) {
+    supports.push_back(world.AddStaticBox(o.size_m, o.T_world_box, o.friction, o.color));
+  }
+  if (scenario.turntable) {
+    turntable_ = std::make_unique<humansim::Turntable>(world, scenario.turntable->config);
+  }
+  human_ = MakeHuman(scenario, world, scene_.robot(), duration_s, seed);
+  if (scenario.judge) {
+    if (turntable_) {
+      supports.push_back(turntable_->disc());
+      if (turntable_->base()) supports.push_back(turntable_->base());
+    }
+    target_ = world.FindObject(scenario.judge->target);
+    judge_ = std::make_unique<humansim::EpisodeJudge>(
+        world, scene_.robot(), *target_, supports,
+        human_ ? human_->hand().collision_objects() : std::vector<const btCollisionObject*>{},
+        scenario.judge->config);
+  }
+}
+
+void EpisodeScene::Step() {
+  if (judge_ && human_) judge_->SetHumanGripping(human_->gripping());
+  scene_.world().Step();
+}
+
+nlohmann::json PoseJson(const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.rotation());
+  const Eigen::Vector3d p = T.translation();
+  return {{"xyz", {p.x(), p.y(), p.z()}}, {"quat_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
+}
+
+nlohmann::json JudgeJson(const humansim::JudgeResult& r) {
+  nlohmann::json j = {{"outcome", r.outcome_name},
+                      {"start_time_s", r.start_time_s},
+                      {"end_time_s", r.end_time_s},
+                      {"total_time_s", r.total_time_s},
+                      {"object_was_held", r.object_was_held}};
+  j["time_to_grasp_s"] = r.time_to_grasp_s ? nlohmann::json(*r.time_to_grasp_s) : nlohmann::json();
+  j["time_to_success_s"] = r.time_to_success_s ? nlohmann::json(*r.time_to_success_s) : nlohmann::json();
+  if (!r.failure_detail.empty()) {
+    const Eigen::Vector3d& p = r.failure_point_world_m;
+    j["failure"] = {{"detail", r.failure_detail},
+                    {"robot_link", r.failure_robot_link},
+                    {"other_body", r.failure_other_body},
+                    {"point_world_m", {p.x(), p.y(), p.z()}},
+                    {"force_n", r.failure_force_n}};
+  }
+  j["max_human_contact_force_n"] = r.max_human_contact_force_n;
+  return j;
+}
+
+// ---------------------------------------------------------------------------------------------
+// RunEpisode
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using core::GraspPhase;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::vector<double> ToStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
+
+/// mean, p50, p95, max of `values` (null when empty).
+nlohmann::json Stats(std::vector<double> values) {
+  if (values.empty()) return nullptr;
+  std::sort(values.begin(), values.end());
+  const auto quantile = [&](double q) {
+    return values[static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)))];
+  };
+  const double mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+  return {{"mean", mean}, {"p50", quantile(0.5)}, {"p95", quantile(0.95)}, {"max", values.back()},
+          {"count", values.size()}};
+}
+
+std::unique_ptr<core::GraspEvaluator> MakeEvaluator(const TrackerSpec& spec) {
+  switch (spec.evaluator) {
+    case EvaluatorKind::kGeometric: return std::make_unique<core::GeometricEvaluator>();
+    case EvaluatorKind::kLearned: return std::make_unique<core::learned::LearnedEvaluator>(spec.weights_path);
+  }
+  throw std::logic_error("MakeEvaluator: unknown evaluator kind");
+}
+
+const char* EvaluatorName(EvaluatorKind kind) {
+  return kind == EvaluatorKind::kGeometric ? "geometric" : "learned";
+}
+
+const char* PredictorName(PredictorKind kind) {
+  switch (kind) {
+    case PredictorKind::kNone: return "none";
+    case PredictorKind::kConstantVelocity: return "constant_velocity";
+    case PredictorKind::kKalman: return "kalman";
+  }
+  return "unknown";
+}
+
+core::GraspPredictorConfig PredictorConfig(const TrackerSpec& spec) {
+  core::GraspPredictorConfig config;
+  switch (spec.predictor) {
+    case PredictorKind::kNone: config.kind = core::GraspPredictorConfig::Kind::kNone; break;
+    case PredictorKind::kConstantVelocity: config.kind = core::GraspPredictorConfig::Kind::kConstantVelocity; break;
+    case PredictorKind::kKalman: config.kind = core::GraspPredictorConfig::Kind::kKalman; break;
+  }
+  config.acceleration_sigma_mps2 = spec.predictor_acceleration_mps2;
+  config.measurement_sigma_m = spec.predictor_measurement_m;
+  return config;
+}
+
+/// Whether the grasp target may be between the fingers in `phase` (final approach on).
+bool TargetMayTouch(GraspPhase phase, bool grasped) {
+  return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
+         phase == GraspPhase::kLifting || (phase == GraspPhase::kDone && grasped);
+}
+
+/// The state machine ignores estimates in these phases and steps at the control rate there.
+bool StepsAtControlRate(GraspPhase phase) {
+  return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
+         phase == GraspPhase::kLifting || phase == GraspPhase::kDone;
+}
+
+/// The planner's view of the twin: the table, the obstacles and the turntable as static boxes, every free object
+/// as a box around its collision parts (the judge's target marked as the grasp target), the
+/// human's capsules; all in the robot's base frame, refreshed by Update().
+class PlannerScene final {
+ public:
+  PlannerScene(const Scenario& scenario, EpisodeScene& scene, planner::CollisionWorld* world)
+      : scene_(scene), world_(world), T_base_world_(scene.robot().T_world_base().inverse()) {
+    AddStaticScene(scenario, world_);  // the table and the obstacles
+    if (scenario.turntable) {
+      // the disc and its base as boxes around the cylinders (a turning disc keeps its box)
+      const humansim::TurntableConfig& c = scenario.turntable->config;
+      planner::Box disc;
+      disc.T_base_box = T_base_world_ * Eigen::Translation3d(c.disc_top_center_m - Eigen::Vector3d(0.0, 0.0, 0.5 * c.disc_height_m));
+      disc.size_m = {2.0 * c.disc_radius_m, 2.0 * c.disc_radius_m, c.disc_height_m};
+      world_->AddStaticBox(disc);
+      if (c.base_height_m > 0.0 && c.base_radius_m > 0.0) {
+        planner::Box base;
+        base.T_base_box = T_base_world_ * Eigen::Translation3d(c.disc_top_center_m -
+                                                               Eigen::Vector3d(0.0, 0.0, c.disc_height_m + 0.5 * c.base_height_m));
+        base.size_m = {2.0 * c.base_radius_m, 2.0 * c.base_radius_m, c.base_height_m};
+        world_->AddStaticBox(base);
+      }
+    }
+    const auto& objects = scene.world().objects();
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      bounds_object_.push_back(humansim::CollisionBounds(objects[i]->model(), Eigen::Isometry3d::Identity()));
+      if (objects[i].get() == scene.target()) world_->SetTarget(static_cast<int>(i));
+    }
+    Update();
+  }
+
+  /// Moves the objects and replaces the human's capsules.
+  void Update() {
+    const auto& objects = scene_.world().objects();
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      const Eigen::AlignedBox3d& b = bounds_object_[i];
+      planner::Box box;
+      box.T_base_box = T_base_world_ * objects[i]->T_world_object() * Eigen::Translation3d(b.center());
+      box.size_m = b.sizes().cwiseMax(1e-3);
+      world_->SetObject(static_cast<int>(i), box);
+    }
+    if (const humansim::HumanSim* human = scene_.human()) {
+      capsules_.clear();
+      for (const humansim::WorldCapsule& c : human->hand().CapsulesInWorld()) {
+        capsules_.push_back({T_base_world_ * c.p0_m, T_base_world_ * c.p1_m, c.radius_m});
+      }
+      world_->SetHumanCapsules(capsules_);
+    }
+  }
+
+ private:
+  EpisodeScene& scene_;
+  planner::CollisionWorld* world_;
+  Eigen::Isometry3d T_base_world_;
+  std::vector<Eigen::AlignedBox3d> bounds_object_;  // object frame
+  std::vector<planner::Capsule> capsules_;
+};
+
+/// Counts robot–human contacts: onsets of any contact between a robot collider and a human body.
+class HumanContactCounter final {
+ public:
+  HumanContactCounter(const twin::SimWorld& world, const twin::SimRobot& robot, const humansim::HumanSim* human)
+      : world_(world), human_(human), robot_(robot.colliders().begin(), robot.colliders().end()) {}
+
+  /// Checks the last physics step's contacts.
+  void Check(double dt_s) {
+    if (!human_) return;
+    bool touching = false;
+    for (const btCollisionObject* body : human_->hand().collision_objects()) {
+      world_.Contacts(body, nullptr, kContactDistanceM, &contacts_);
+      for (const twin::ContactPoint& c : contacts_) {
+        if (robot_.count(c.a == body ? c.b : c.a)) touching = true;
+      }
+      if (touching) break;
+    }
+    if (touching && !touching_) ++onsets_;
+    if (touching) contact_s_ += dt_s;
+    touching_ = touching;
+  }
+  int onsets() const { return onsets_; }
+  double contact_s() const { return contact_s_; }
+
+ private:
+  static constexpr double kContactDistanceM = 0.001;  // the judge's default
+  const twin::SimWorld& world_;
+  const humansim::HumanSim* human_;
+  std::unordered_set<const btCollisionObject*> robot_;
+  std::vector<twin::ContactPoint> contacts_;
+  bool touching_ = false;
+  int onsets_ = 0;
+  double contact_s_ = 0.0;
+};
+
+/// The robot's own gripper in its wrist camera's view: the open fingers (at the measured width)
+/// and the hand's front, boxes in the TCP frame grown by a margin. A real setup removes them
+/// the same way, from the gripper's known geometry and its measured width (a self filter);
+/// left in, the fingers seen at the pre-grasp sit inside every candidate's finger volume.
+class GripperSelfFilter final {
+ public:
+  /// Zeroes the depth of `frame`'s pixels whose point lies in the gripper's boxes.
+  void Apply(const Eigen::Isometry3d& T_base_tcp, double width_m, core::RgbdFrame* frame) {
+    constexpr double kMarginM = 0.006;
+    const core::PandaHandGeometry h;
+    const double half = 0.5 * width_m;
+    boxes_.clear();
+    for (const double side : {1.0, -1.0}) {
+      const double y0 = side * (half - kMarginM), y1 = side * (half + h.finger_thickness_m + kMarginM);
+      boxes_.emplace_back(Eigen::Vector3d(-h.finger_half_width_x_m - kMarginM, std::min(y0, y1), h.finger_z_min_m - kMarginM),
+                          Eigen::Vector3d(h.finger_half_width_x_m + kMarginM, std::max(y0, y1), h.finger_z_max_m + kMarginM));
+    }
+    boxes_.emplace_back(Eigen::Vector3d(-h.palm_half_x_m - kMarginM, -h.palm_half_y_m - kMarginM, h.palm_z_max_m - 0.1),
+                        Eigen::Vector3d(h.palm_half_x_m + kMarginM, h.palm_half_y_m + kMarginM, h.palm_z_max_m + kMarginM));
+    const Eigen::Isometry3d T_tcp_camera = T_base_tcp.inverse() * frame->T_base_camera;
+    const Eigen::Matrix3f R = T_tcp_camera.linear().cast<float>();
+    const Eigen::Vector3f t = T_tcp_camera.translation().cast<float>();
+    const core::CameraIntrinsics& k = frame->intrinsics;
+    cv::Mat& depth = frame->depth;
+    for (int v = 0; v < depth.rows; ++v) {
+      float* row = depth.ptr<float>(v);
+      const float y_over_z = static_cast<float>((v - k.cy) / k.fy);
+      for (int u = 0; u < depth.cols; ++u) {
+        const float z = row[u];
+        if (!(z > 0.f)) continue;
+        const Eigen::Vector3f p = R * Eigen::Vector3f(static_cast<float>((u - k.cx) / k.fx) * z, y_over_z * z, z) + t;
+        for (const Eigen::AlignedBox3d& box : boxes_) {
+          if (box.contains(p.cast<double>())) {
+            row[u] = 0.f;
+            break;
+          }
+        }
+      }
+    }
+  }
+
+ private:
+  std::vector<Eigen::AlignedBox3d> boxes_;
+};
+
+/// A tracker iteration between its frame and the time its result applies.
+struct PendingResult {
+  core::VfasStepResult result;
+  core::RgbdFrame frame;
+  std::int64_t apply_step = 0;
+  double latency_s = 0.0;
+  double capture_time_s = 0.0;
+};
+
+nlohmann::json TimingsJson(const core::StepTimings& t) {
+  return {{"flow", t.flow_ms}, {"backproject", t.backproject_ms}, {"crop", t.crop_ms},
+          {"evaluate", t.evaluate_ms}, {"score", t.score_ms}, {"total", t.total_ms}};
+}
+
+nlohmann::json ProposalJson(const SeedProposalResult& r) {
+  const core::SeedProposal& p = r.proposal;
+  nlohmann::json j = {{"time_s", r.time_s},
+                      {"found", p.found},
+                      {"mask_pixels", r.mask_pixels},
+                      {"target_pixels", p.num_target_pixels},
+                      {"normals", p.num_normals},
+                      {"sampled", p.num_sampled},
+                      {"antipodal", p.num_antipodal},
+                      {"scene_points", p.num_scene_points},
+                      {"feasibility_checks", p.num_feasibility_checks},
+                      {"calibration_error_m", r.calibration_error_m},
+                      {"calibration_error_deg", r.calibration_error_rad * 180.0 / std::numbers::pi},
+                      {"camera_true", PoseJson(r.T_base_camera_true)},
+                      {"camera_believed", PoseJson(r.T_base_camera_believed)},
+                      {"timings_ms", {{"render", r.render_ms}, {"sample", p.sample_ms}, {"evaluate", p.evaluate_ms},
+                                      {"feasibility", p.feasibility_ms}, {"total", p.total_ms}}}};
+  if (p.found) {
+    j["best"] = {{"pose", PoseJson(p.best.T_base_grasp)}, {"quality", p.best.quality},
+                 {"feasibility", p.best.feasibility}, {"rank", p.best.rank}};
+    j["seed"] = PoseJson(r.T_base_seed);
+  }
+  return j;
+}
+
+/// The planner's IK feasibility of a grasp: its best collision-free IK solution's distance from
+/// the joint limits, and its pre-grasp's (the smaller of the two); nullopt when either has none.
+core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, const planner::CollisionWorld& world,
+                                       const Eigen::VectorXd& q_now, double pregrasp_offset_m) {
+  return [&kinematics, &world, q_now, pregrasp_offset_m](const Eigen::Isometry3d& T_base_grasp) -> std::optional<double> {
+    planner::IkOptions options;
+    options.num_random_seeds = 4;
+    options.max_solutions = 3;
+    const auto best_valid = [&](const Eigen::Isometry3d& T, planner::TargetContact contact,
+                                std::span<const Eigen::VectorXd> seeds) -> std::optional<planner::IkSolution> {
+      for (const planner::IkSolution& s : kinematics.SolveIk(T, seeds, options)) {  // best first
+        if (world.IsValid(s.q, contact)) return s;
+      }
+      return std::nullopt;
+    };
+    const Eigen::VectorXd seeds[] = {q_now};
+    const auto pre = best_valid(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -pregrasp_offset_m),
+                                planner::TargetContact::kForbidden, seeds);
+    if (!pre) return std::nullopt;
+    const Eigen::VectorXd grasp_seeds[] = {pre->q, q_now};
+    const auto grasp = best_valid(T_base_grasp, planner::TargetContact::kBetweenFingers, grasp_seeds);
+    if (!grasp) return std::nullopt;
+    return std::min(pre->limit_score, grasp->limit_score);
+  };
+}
+
+/// The goal wrapper of an episode: the scenario's `planner:` settings, made iteration-bounded
+/// (so reproducible) under a fixed latency.
+planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const LatencyModel& latency) {
+  planner::GoalWrapperConfig config = MakeGoalWrapperConfig(scenario);
+  if (latency.kind == LatencyModel::Kind::kFixed) {
+    constexpr int kDeterministicIterations = 3000;
+    if (config.replanner.max_iterations == 0) config.replanner.max_iterations = kDeterministicIterations;
+    config.replanner.max_time_s = std::max(config.replanner.max_time_s, 5.0);
+    config.replanner.shortcut_time_s = std::max(config.replanner.shortcut_time_s, 1.0);
+  }
+  return config;
+}
+
+}  // namespace
+
+nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& options) {
+  const EpisodeMethod method = options.method.value_or(scenario.method);
+  const LatencyModel latency = options.latency.value_or(scenario.latency);
+  const std::uint64_t seed = options.seed.value_or(scenario.seed);
+  const double duration_s = options.duration_s.value_or(scenario.duration_s);
+  if (!(std::isfinite(duration_s) && duration_s > 0.0)) {
+    throw std::invalid_argument("duration must be positive, got " + std::to_string(duration_s));
+  }
+  if (!scenario.judge) {
+    throw std::invalid_argument("`vfas run` needs a `judge` section naming the object to grasp (judge.target)");
+  }
+  if (latency.kind == LatencyModel::Kind::kFixed && !(latency.fixed_s > 0.0)) {
+    throw std::invalid_argument("a fixed latency must be positive, got " + std::to_string(latency.fixed_s) + " s");
+  }
+  const GraspSpec& grasp = scenario.grasp;
+  if (grasp.mode == GraspMode::kHandover && !scenario.human) {
+    throw std::invalid_argument("grasp.mode handover needs a `human` section");
+  }
+  const bool handover_init = grasp.mode == GraspMode::kHandover && method == EpisodeMethod::kVfas;
+
+  const Clock::time_point wall_start = Clock::now();
+  EpisodeScene scene(scenario, scenario.duration_s, seed);  // the human's script: the scenario's length
+  twin::SimWorld& world = scene.world();
+  twin::SimRobot& robot = scene.robot();
+  twin::SimObject& target = *scene.target();
+  humansim::EpisodeJudge& judge = *scene.judge();
+  twin::SceneRenderer renderer(world, scenario.render);
+  twin::SimWristCamera wrist(renderer, world, robot, scenario.wrist_camera, seed);
+  spdlog::info("rendering with {}", renderer.description());
+
+  // (tracker, evaluator, state machine, predictor)
+  std::unique_ptr<core::GraspEvaluator> evaluator = MakeEvaluator(scenario.tracker);
+  core::VfasTrackerConfig tracker_config = scenario.tracker.config;
+  tracker_config.seed = DeriveSeed(seed, kTrackerSeedStream);
+  core::VfasTracker tracker(tracker_config, *evaluator);
+  core::GraspStateMachine machine(grasp.config, &robot.gripper());
+  core::GraspPredictor predictor(PredictorConfig(scenario.tracker));
+  const bool predicting = scenario.tracker.predictor != PredictorKind::kNone;
+
+  // (planner) kinematics, collision world, goal wrapper
+  // (from the final approach on, a second world and wrapper with the final human margin)
+  const planner::Kinematics kinematics(MakeKinematicsConfig(scenario));
+  planner::CollisionWorld collision(kinematics, MakeCollisionWorldConfig(scenario));
+  PlannerScene planner_scene(scenario, scene, &collision);
+  planner::GoalWrapper wrapper(collision, WrapperConfig(scenario, latency));
+  planner::CollisionWorldConfig near_config = MakeCollisionWorldConfig(scenario);
+  near_config.human_margin_m = std::min(near_config.human_margin_m, grasp.final_human_margin_m);
+  planner::CollisionWorld collision_near(kinematics, near_config);
+  PlannerScene planner_scene_near(scenario, scene, &collision_near);
+  planner::GoalWrapperConfig near_wrapper_config = WrapperConfig(scenario, latency);
+  near_wrapper_config.min_speed_scale = 1.0;  // near the object by design: the approach speed limits
+  planner::GoalWrapper wrapper_near(collision_near, near_wrapper_config);
+  bool near_active = false;
+  HumanContactCounter contacts(world, robot, scene.human());
+  GripperSelfFilter self_filter;
+
+  std::unique_ptr<EpisodeVideo> video;
+  std::unique_ptr<twin::SimWristCamera> video_wrist;  // its own noise: the video never changes the run
+  twin::CameraView view;
+  if (!options.video_path.empty()) {
+    video = std::make_unique<EpisodeVideo>(options.video_path, scenario.output.video_fps, scenario.wrist_camera.max_range_m);
+    video_wrist = std::make_unique<twin::SimWristCamera>(renderer, world, robot, scenario.wrist_camera,
+                                                         DeriveSeed(seed, kTrackerSeedStream + 200));
+    view = twin::MakeViewCamera(scenario.view_camera);
+  }
+
+  // timing in whole physics steps
+  const double dt = world.time_step_s();
+  const auto steps_of = [dt](double s) { return static_cast<std::int64_t>(std::ceil(s / dt - 1e-9)); };
+  const std::int64_t control_every =
+      std::max<std::int64_t>(1, std::llround(1.0 / (scenario.replan.planner.control_rate_hz * dt)));
+  const double control_dt = static_cast<double>(control_every) * dt;
+  const double frame_period_s = 1.0 / scenario.wrist_camera.fps;
+  const std::int64_t end_step = std::llround(duration_s / dt);
+  const auto frame_index_at = [&](double t) { return static_cast<std::int64_t>(std::ceil(t / frame_period_s - 1e-9)); };
+
+  // episode state
+  bool started = false;
+  std::optional<SeedProposalResult> proposal;
+  std::optional<double> proposal_failed_at;
+  core::GraspCommand command;
+  command.hold = true;
+  command.T_base_goal = robot.T_base_link("panda_hand_tcp");
+  std::optional<PendingResult> pending;
+  std::optional<core::RgbdFrame> shown_frame;         // the last frame the tracker stepped on
+  std::optional<core::VfasStepResult> shown_result;   // its result
+  std::int64_t next_frame_index = 0;
+  std::int64_t frames_skipped = 0;
+  double last_apply_time_s = 0.0;
+  Eigen::Vector3d frozen_velocity = Eigen::Vector3d::Zero();
+  double frozen_time_s = 0.0;
+  GraspPhase last_phase = GraspPhase::kDone;
+  std::optional<double> tracking_start_s, machine_end_s;
+  std::map<std::string, double> phase_s;
+  std::vector<double> step_ms, apply_times, control_ms;
+  std::map<std::string, int> wrapper_status;
+  planner::WrapperStatus last_wrapper_status = planner::WrapperStatus::kHolding;
+  constexpr std::size_t kMaxStopsReported = 20;
+  nlohmann::json stops = nlohmann::json::array();
+  nlohmann::json traces = nlohmann::json::array();
+  std::int64_t next_video_frame = 0;
+  const double video_period_s = 1.0 / scenario.output.video_fps;
+  twin::RenderOutput view_out;
+  int iterations = 0;
+
+  const auto tcp = [&robot] { return robot.T_base_link("panda_hand_tcp"); };
+  const auto start_machine = [&](double t) {
+    if (handover_init) {
+      machine.StartHandover(t, tcp());
+    } else {
+      machine.StartFromSeed(t, proposal->T_base_seed);
+    }
+    started = true;
+    last_phase = machine.phase();
+    if (machine.phase() == GraspPhase::kTracking) tracking_start_s = t;
+  };
+  // after every state machine step: phase changes, the judge's start, the predictor's freeze
+  const auto after_machine_step = [&](double t) {
+    const GraspPhase phase = machine.phase();
+    if (phase != last_phase) {
+      if (last_phase == GraspPhase::kHandoverInit && phase == GraspPhase::kTracking) {
+        tracking_start_s = t;
+        judge.SetStartTime(t);  // the paper's handover window counts from tracking start
+      }
+      if (phase == GraspPhase::kFinalApproach) {
+        frozen_velocity = predictor.Velocity(t);
+        frozen_time_s = t;
+      }
+      if (phase == GraspPhase::kBackOff || phase == GraspPhase::kTracking) predictor.Reset();
+      spdlog::info("t = {:.3f} s: {} -> {}", t, core::to_string(last_phase), core::to_string(phase));
+      last_phase = phase;
+    }
+    if (machine.outcome() != core::GraspOutcome::kRunning && !machine_end_s) machine_end_s = t;
+  };
+  // the predictor's feed-forward of the goal at time t
+  const auto goal_shift = [&](double t) -> Eigen::Vector3d {
+    if (!predicting) return Eigen::Vector3d::Zero();
+    const double lead = scenario.tracker.predictor_lead_s;
+    switch (machine.phase()) {
+      case GraspPhase::kPreGrasp: return predictor.Velocity(t) * (t - last_apply_time_s + lead);
+      case GraspPhase::kFinalApproach:
+      case GraspPhase::kClosing: return frozen_velocity * (t - frozen_time_s + lead);
+      default: return Eigen::Vector3d::Zero();
+    }
+  };
+
+  if (handover_init) start_machine(world.time_s());
+  const core::GripperPort& gripper = robot.gripper();
+  Eigen::VectorXd q_from = robot.q(), q_to = q_from;  // the last two ticks' joint targets
+
+  while (true) {
+    const std::int64_t step = world.step_count();
+    const double t = world.time_s();
+
+    // the seed proposal (static scenes and the open-loop baseline), once its time has come
+    if (!started && !proposal_failed_at && t + 1e-9 >= scenario.seed_proposal.time_s) {
+      const Eigen::VectorXd q_now = robot.q();
+      proposal = ProposeSeed(scenario.seed_proposal, world, robot.T_world_base(), renderer, target, scenario.render,
+                             *evaluator, MakeFeasibility(kinematics, collision, q_now, grasp.config.pregrasp_offset_m),
+                             DeriveSeed(seed, kProposerSeedStream), DeriveSeed(seed, kCalibrationSeedStream));
+      if (proposal->proposal.found) {
+        start_machine(t);
+        next_frame_index = frame_index_at(t);
+      } else {
+        proposal_failed_at = t;
+        spdlog::warn("the seed proposer found no grasp on '{}'", target.name());
+      }
+    }
+
+    if (started && method == EpisodeMethod::kVfas) {
+      // (pending result, now due) -> predictor -> state machine
+      if (pending && step >= pending->apply_step) {
+        core::GraspEstimate estimate = pending->result.estimate();
+        if (predicting && estimate.valid && estimate.score > grasp.config.track_min_score) {
+          predictor.Update(estimate.T_base_grasp, estimate.timestamp_s);
+          estimate.T_base_grasp.translation() += predictor.Displacement(t);
+        }
+        const GraspPhase before = machine.phase();
+        command = machine.Step(t, estimate, tcp(), gripper.ReadState());
+        last_apply_time_s = t;
+        apply_times.push_back(t);
+        after_machine_step(t);
+        const core::VfasStepResult& r = pending->result;
+        const Eigen::Vector3d v = r.motion.valid ? r.motion.v_base_mps : predictor.Velocity(t);
+        if (video) video->AddSample({pending->capture_time_s, r.score, r.region_scale, v.norm()});
+        if (options.traces) {
+          nlohmann::json trace = {{"t_capture_s", pending->capture_time_s},
+                                  {"t_apply_s", t},
+                                  {"latency_s", pending->latency_s},
+                                  {"status", std::string(core::ToString(r.status))},
+                                  {"phase_before", std::string(core::to_string(before))},
+                                  {"phase", std::string(core::to_string(machine.phase()))},
+                                  {"score", r.score},
+                                  {"q_mean", r.quality_mean},
+                                  {"q_spread", r.quality_spread},
+                                  {"region_scale", r.region_scale},
+                                  {"num_draws", r.num_draws},
+                                  {"num_scene_points", r.num_scene_points},
+                                  {"seed", PoseJson(r.T_base_seed)},
+                                  {"best", PoseJson(r.T_base_grasp)},
+                                  {"tcp", PoseJson(tcp())},
+                                  {"timings_ms", TimingsJson(r.timings)}};
+          trace["velocity_mps"] = r.motion.valid ? nlohmann::json({r.motion.v_base_mps.x(), r.motion.v_base_mps.y(),
+                                                                   r.motion.v_base_mps.z()})
+                                                 : nlohmann::json();
+          traces.push_back(std::move(trace));
+        }
+        shown_frame = std::move(pending->frame);
+        shown_result = std::move(pending->result);
+        pending.reset();
+        next_frame_index = std::max(next_frame_index, frame_index_at(t));
+      }
+      // (frame due, tracker free) -> Step around the seed; the result applies after the latency
+      if (!pending && machine.phase() != GraspPhase::kDone &&
+          t + 1e-9 >= static_cast<double>(next_frame_index) * frame_period_s) {
+        const std::int64_t index = frame_index_at(t);
+        frames_skipped += std::max<std::int64_t>(0, index - next_frame_index);
+        next_frame_index = index + 1;
+        PendingResult p;
+        p.frame = wrist.Capture();
+        self_filter.Apply(tcp(), gripper.ReadState().width_m, &p.frame);
+        p.capture_time_s = t;
+        Eigen::Isometry3d T_base_seed = machine.seed();
+        if (predicting && machine.phase() != GraspPhase::kHandoverInit) {
+          T_base_seed.translation() += predictor.Velocity(t) * (t - last_apply_time_s);
+        }
+        const Clock::time_point step_start = Clock::now();
+        p.result = tracker.Step(p.frame, T_base_seed);
+        const double wall_ms = MillisecondsSince(step_start);
+        step_ms.push_back(wall_ms);
+        p.latency_s = latency.kind == LatencyModel::Kind::kFixed ? latency.fixed_s : 1e-3 * wall_ms;
+        p.apply_step = step + std::max<std::int64_t>(1, steps_of(p.latency_s));
+        pending = std::move(p);
+        ++iterations;
+      }
+    } else if (started && method == EpisodeMethod::kOpenLoop && !StepsAtControlRate(machine.phase()) &&
+               t + 1e-9 >= static_cast<double>(next_frame_index) * frame_period_s) {
+      // the seed, blind, at the camera's rate
+      next_frame_index = frame_index_at(t) + 1;
+      core::GraspEstimate estimate;
+      estimate.valid = true;
+      estimate.T_base_grasp = proposal->T_base_seed;
+      estimate.score = 1.0;
+      estimate.timestamp_s = t;
+      command = machine.Step(t, estimate, tcp(), gripper.ReadState());
+      after_machine_step(t);
+      ++iterations;
+    }
+
+    // control tick: (goal) -> GoalWrapper -> joint targets
+    if (step % control_every == 0) {
+      if (started && StepsAtControlRate(machine.phase())) {
+        command = machine.Step(t, core::GraspEstimate{}, tcp(), gripper.ReadState());
+        after_machine_step(t);
+      }
+      const core::GripperState g = gripper.ReadState();
+      // (command) -> goal; static scenes close in on the tracked seed while the state machine
+      // tracks (it holds there)
+      bool hold = !started || command.hold;
+      double max_speed_mps = command.max_speed_mps;
+      Eigen::Isometry3d T_base_goal = command.T_base_goal;
+      const double view_m = scenario.seed_proposal.view_distance_m;
+      if (started && !handover_init && method == EpisodeMethod::kVfas && view_m > 0.0 &&
+          machine.phase() == GraspPhase::kTracking) {
+        hold = false;
+        max_speed_mps = grasp.config.servo_speed_mps;
+        T_base_goal = machine.seed() * Eigen::Translation3d(0.0, 0.0, -view_m);
+      }
+      planner::TickOptions tick;
+      tick.hold = hold;
+      if (hold) {
+        T_base_goal = tcp();
+      } else {
+        tick.max_speed_mps = max_speed_mps;
+        T_base_goal.translation() += goal_shift(t);
+      }
+      tick.contact = started && TargetMayTouch(machine.phase(), g.is_grasped) ? planner::TargetContact::kBetweenFingers
+                                                                              : planner::TargetContact::kForbidden;
+      // (contact mode) -> the wrapper: a switch restarts the other from the measured state
+      const bool near = tick.contact == planner::TargetContact::kBetweenFingers;
+      if (near != near_active) (near ? wrapper_near : wrapper).Reset();
+      near_active = near;
+      (near ? planner_scene_near : planner_scene).Update();
+      const Clock::time_point tick_start = Clock::now();
+      const planner::TickResult result =
+          (near ? wrapper_near : wrapper).Tick(T_base_goal, robot.ReadState(), control_dt, tick);
+      control_ms.push_back(MillisecondsSince(tick_start));
+      ++wrapper_status[std::string(planner::to_string(result.status))];
+      // a stop for safety (or an unreachable goal): what is nearest, for the summary
+      const bool stopped = result.status == planner::WrapperStatus::kStoppedForSafety ||
+                           result.status == planner::WrapperStatus::kUnreachable;
+      if (stopped && result.status != last_wrapper_status && stops.size() < kMaxStopsReported) {
+        const planner::ClearanceReport nearest =
+            (near ? collision_near : collision).ClearanceWithPair(robot.q(), tick.contact);
+        stops.push_back({{"t_s", t},
+                         {"status", std::string(planner::to_string(result.status))},
+                         {"phase", started ? std::string(core::to_string(machine.phase())) : std::string("waiting")},
+                         {"nearest_robot_link", nearest.robot_link},
+                         {"nearest_other", nearest.other},
+                         {"clearance_m", nearest.distance_m}});
+      }
+      last_wrapper_status = result.status;
+      q_from = q_to;
+      q_to = result.q_target;
+    }
+
+    // video frame
+    if (video && t + 1e-9 >= static_cast<double>(next_video_frame) * video_period_s) {
+      ++next_video_frame;
+      renderer.Render(view, &view_out);
+      const bool fresh = shown_frame && t - shown_frame->timestamp_s <= 0.2;
+      const core::RgbdFrame wrist_frame = fresh ? *shown_frame : video_wrist->Capture();
+      std::span<const core::TrackerCandidate> candidates;
+      std::optional<Eigen::Isometry3d> T_tracked;
+      if (fresh && shown_result) {
+        candidates = shown_result->candidates;
+        if (shown_result->valid()) T_tracked = shown_result->T_base_grasp;
+      }
+      std::optional<Eigen::Isometry3d> T_seed;
+      if (started) T_seed = machine.seed();
+      std::string status = std::string(EpisodeMethodName(method)) + "  " +
+                           (started ? std::string(core::to_string(machine.phase())) : std::string("waiting"));
+      if (judge.done()) status += "  judge: " + judge.result().outcome_name;
+      video->Write(t, view_out.color, wrist_frame, candidates, T_seed, T_tracked, status);
+    }
+
+    // end of the episode
+    if (judge.done() || step >= end_step || proposal_failed_at ||
+        (machine_end_s && t >= *machine_end_s + grasp.settle_s)) {
+      break;
+    }
+
+    // (physics) one step towards the tick's targets, interpolated; phase time and contacts
+    const double f = static_cast<double>(step % control_every + 1) / static_cast<double>(control_every);
+    robot.CommandJointPositions(q_from + f * (q_to - q_from));
+    phase_s[started ? std::string(core::to_string(machine.phase())) : std::string("waiting")] += dt;
+    scene.Step();
+    contacts.Check(dt);
+  }
+  const double wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
+
+  // (judge, state machine) -> outcome
+  const humansim::JudgeResult& verdict = judge.result();
+  const std::string machine_outcome =
+      started ? std::string(core::to_string(machine.outcome())) : std::string(proposal_failed_at ? "no_seed" : "not_started");
+  std::string outcome;
+  if (judge.done()) {
+    outcome = verdict.outcome_name;
+  } else if (proposal_failed_at) {
+    outcome = "no_seed";
+  } else if (started && machine.outcome() != core::GraspOutcome::kRunning && machine.outcome() != core::GraspOutcome::kSuccess) {
+    outcome = machine_outcome;
+  } else if (started && machine.outcome() == core::GraspOutcome::kSuccess) {
+    outcome = "not_held";  // the state machine lifted, but the judge saw no hold
+  } else {
+    outcome = "timeout";
+  }
+
+  nlohmann::json summary;
+  summary["scenario"] = scenario.name;
+  summary["seed"] = seed;
+  summary["method"] = EpisodeMethodName(method);
+  summary["mode"] = grasp.mode == GraspMode::kHandover ? "handover" : "static";
+  summary["latency"] = latency.ToString();
+  summary["evaluator"] = EvaluatorName(scenario.tracker.evaluator);
+  summary["predictor"] = PredictorName(scenario.tracker.predictor);
+  summary["adaptive_sampling"] = tracker_config.adaptive_sampling;
+  summary["motion_compensation"] = tracker_config.motion_compensation;
+  summary["outcome"] = outcome;
+  summary["judge_outcome"] = verdict.outcome_name;
+  summary["state_machine_outcome"] = machine_outcome;
+  summary["judge"] = JudgeJson(verdict);
+  summary["time_to_grasp_s"] = verdict.time_to_grasp_s ? nlohmann::json(*verdict.time_to_grasp_s) : nlohmann::json();
+  summary["time_to_success_s"] = verdict.time_to_success_s ? nlohmann::json(*verdict.time_to_success_s) : nlohmann::json();
+  summary["tracking_start_s"] = tracking_start_s ? nlohmann::json(*tracking_start_s) : nlohmann::json();
+  summary["state_machine_end_s"] = machine_end_s ? nlohmann::json(*machine_end_s) : nlohmann::json();
+  summary["phases_s"] = phase_s;
+  summary["simulated_s"] = world.time_s();
+  summary["steps"] = world.step_count();
+  summary["wall_s"] = wall_s;
+  summary["real_time_factor"] = wall_s > 0.0 ? world.time_s() / wall_s : 0.0;
+
+  std::vector<double> periods;
+  for (std::size_t i = 1; i < apply_times.size(); ++i) periods.push_back(apply_times[i] - apply_times[i - 1]);
+  nlohmann::json loop = {{"iterations", iterations}, {"frames_skipped", frames_skipped}};
+  loop["step_ms"] = Stats(step_ms);
+  loop["step_wall_hz"] = step_ms.empty() ? 0.0 : 1e3 * static_cast<double>(step_ms.size()) /
+                                                      std::accumulate(step_ms.begin(), step_ms.end(), 0.0);
+  loop["period_s"] = Stats(periods);
+  loop["simulated_hz"] = periods.empty() ? 0.0 : static_cast<double>(periods.size()) /
+                                                     std::accumulate(periods.begin(), periods.end(), 0.0);
+  summary["loop"] = loop;
+  summary["control"] = {{"rate_hz", 1.0 / control_dt},
+                        {"margin_m", collision.config().margin_m},
+                        {"human_margin_m", collision.config().human_margin_m}, {"ticks", control_ms.size()}, {"tick_ms", Stats(control_ms)},
+                        {"final_human_margin_m", collision_near.config().human_margin_m},
+                        {"status_ticks", wrapper_status}, {"stops", stops}, {"replans", wrapper.num_replans() + wrapper_near.num_replans()}};
+  summary["robot_human_contacts"] = contacts.onsets();
+  summary["robot_human_contact_s"] = contacts.contact_s();
+  summary["seed_proposal"] = proposal ? ProposalJson(*proposal) : nlohmann::json();
+
+  const core::JointState state = robot.ReadState();
+  summary["robot"] = {{"joints", robot.arm_joint_names()}, {"q", ToStd(state.q)}, {"tcp", PoseJson(tcp())}};
+  const core::GripperState g = gripper.ReadState();
+  summary["gripper"] = {{"width_m", g.width_m}, {"is_grasped", g.is_grasped}};
+  nlohmann::json objects = nlohmann::json::array();
+  for (const auto& o : world.objects()) {
+    nlohmann::json j = PoseJson(o->T_world_object());
+    j["name"] = o->name();
+    objects.push_back(j);
+  }
+  summary["objects"] = objects;
+  summary["target"] = target.name();
+  if (const humansim::HumanSim* human = scene.human()) {
+    summary["human"] = {{"participant", scenario.human->participant},
+                        {"released", human->released()},
+                        {"release_time_s", human->release_time_s() ? nlohmann::json(*human->release_time_s()) : nlohmann::json()}};
+  }
+  if (const humansim::Turntable* turntable = scene.turntable()) {
+    summary["turntable"] = {{"angle_rad", turntable->angle_rad()}, {"goal_angle_rad", turntable->goal_angle_rad()}};
+  }
+  summary["renderer"] = renderer.description();
+  if (video) summary["video"] = options.video_path;
+  if (options.traces) summary["traces"] = std::move(traces);
+  if (!options.json_path.empty()) {
+    std::ofstream out(options.json_path);
+    if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
+    out << summary.dump(2) << "\n";
+  }
+  return summary;
+}
+
+}  // namespace vfas::app

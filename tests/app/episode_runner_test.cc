@@ -1,0 +1,227 @@
+// `vfas run` episodes: a short closed-loop handover and a static tabletop grasp succeed under a
+// fixed latency and are reproducible; the scenario sections of closed-loop episodes; bad input.
+
+#include "app/episode_runner.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/videoio.hpp>
+
+#include "app/scenario.h"
+
+namespace vfas::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSource = VFAS_SOURCE_DIR;
+
+/// A can alone on the table in front of the robot in its ready pose: the static grasp.
+constexpr char kStaticCan[] = R"(
+name: static_can
+seed: 3
+duration_s: 12.0
+objects:
+  - {name: can, model: can, pose: {xyz: [0.5, 0.05, 0.0]}}
+judge:
+  target: can
+  timeout_s: 12.0
+latency: fixed:50ms
+)";
+
+EpisodeOptions Deterministic() {
+  EpisodeOptions options;
+  options.latency = LatencyModel::Parse("fixed:50ms");
+  return options;
+}
+
+void ExpectSameEpisode(const nlohmann::json& a, const nlohmann::json& b) {
+  EXPECT_EQ(a["outcome"], b["outcome"]);
+  EXPECT_EQ(a["state_machine_outcome"], b["state_machine_outcome"]);
+  EXPECT_EQ(a["steps"], b["steps"]);
+  EXPECT_EQ(a["robot"]["q"], b["robot"]["q"]);
+  EXPECT_EQ(a["robot"]["tcp"], b["robot"]["tcp"]);
+  EXPECT_EQ(a["objects"], b["objects"]);
+  EXPECT_EQ(a["loop"]["iterations"], b["loop"]["iterations"]);
+}
+
+void ExpectSuccess(const nlohmann::json& s) {
+  EXPECT_EQ(s["outcome"], "success") << s["judge"].dump(2) << "\nstate machine: " << s["state_machine_outcome"]
+                                     << "\nphases: " << s["phases_s"].dump() << "\ncontrol: " << s["control"].dump();
+  EXPECT_EQ(s["judge_outcome"], "success");
+  EXPECT_EQ(s["robot_human_contacts"], 0);
+  EXPECT_TRUE(s["time_to_success_s"].is_number());
+  EXPECT_TRUE(s["judge"]["object_was_held"].get<bool>());
+}
+
+TEST(EpisodeRunnerTest, ShortHandoverSucceedsAndIsReproducible) {
+  Scenario scenario = LoadScenario(kSource + "/scenarios/demo_handover.yaml");
+  ASSERT_EQ(scenario.grasp.mode, GraspMode::kHandover);
+  ASSERT_EQ(scenario.tracker.evaluator, EvaluatorKind::kGeometric);
+  const nlohmann::json a = RunEpisode(scenario, Deterministic());
+  ExpectSuccess(a);
+  EXPECT_EQ(a["latency"], "fixed:50ms");
+  EXPECT_EQ(a["method"], "vfas");
+  EXPECT_TRUE(a["human"]["released"].get<bool>());
+  EXPECT_TRUE(a["tracking_start_s"].is_number());
+  // every iteration applied 50 ms after its frame
+  ASSERT_GT(a["traces"].size(), 10u);
+  for (const nlohmann::json& trace : a["traces"]) {
+    EXPECT_NEAR(trace["t_apply_s"].get<double>() - trace["t_capture_s"].get<double>(), 0.05, 1e-9);
+  }
+  const nlohmann::json b = RunEpisode(scenario, Deterministic());
+  ExpectSameEpisode(a, b);
+}
+
+TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsAndIsReproducible) {
+  const Scenario scenario = LoadScenarioFromString(kStaticCan, "static_can.yaml");
+  ASSERT_EQ(scenario.grasp.mode, GraspMode::kStatic);
+  const nlohmann::json a = RunEpisode(scenario, {});
+  ExpectSuccess(a);
+  ASSERT_TRUE(a["seed_proposal"].is_object());
+  EXPECT_TRUE(a["seed_proposal"]["found"].get<bool>());
+  EXPECT_GT(a["seed_proposal"]["calibration_error_m"].get<double>(), 0.0);
+  // lifted off the table
+  EXPECT_GT(a["objects"][0]["xyz"][2].get<double>(), 0.05);
+  const nlohmann::json b = RunEpisode(scenario, {});
+  ExpectSameEpisode(a, b);
+}
+
+TEST(EpisodeRunnerTest, OpenLoopBaselineExecutesTheSeedBlind) {
+  Scenario scenario = LoadScenarioFromString(kStaticCan, "static_can.yaml");
+  EpisodeOptions options;
+  options.method = EpisodeMethod::kOpenLoop;
+  options.traces = false;
+  const nlohmann::json s = RunEpisode(scenario, options);
+  EXPECT_EQ(s["method"], "open_loop");
+  EXPECT_EQ(s["loop"]["step_ms"], nullptr);  // the tracker never ran
+  EXPECT_FALSE(s.contains("traces"));
+  EXPECT_NE(s["phases_s"].value("final_approach", 0.0), 0.0) << s["phases_s"].dump();
+}
+
+TEST(EpisodeRunnerTest, WritesTheVideoAndTheJson) {
+  const fs::path dir = fs::temp_directory_path() / ("vfas_episode_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  Scenario scenario = LoadScenario(kSource + "/scenarios/demo_handover.yaml");
+  scenario.output.video_fps = 10.0;
+  EpisodeOptions options = Deterministic();
+  options.duration_s = 1.0;
+  options.video_path = (dir / "run.mp4").string();
+  options.json_path = (dir / "run.json").string();
+  const nlohmann::json s = RunEpisode(scenario, options);
+  EXPECT_EQ(s["outcome"], "timeout");  // 1 s is too short to hand anything over
+  EXPECT_TRUE(fs::exists(options.json_path));
+  cv::VideoCapture video(options.video_path);
+  ASSERT_TRUE(video.isOpened());
+  EXPECT_EQ(static_cast<int>(video.get(cv::CAP_PROP_FRAME_COUNT)), 11);  // t = 0, 0.1, ..., 1.0
+  cv::Mat frame;
+  ASSERT_TRUE(video.read(frame));
+  EXPECT_GT(frame.cols, 3 * frame.rows);  // four panels side by side
+  fs::remove_all(dir);
+}
+
+TEST(EpisodeRunnerTest, ScenarioSectionsMapOntoTheConfigs) {
+  const Scenario s = LoadScenarioFromString(R"(
+objects:
+  - {name: can, model: can}
+judge: {target: can}
+method: open_loop
+latency: fixed:0.02s
+tracker: {adaptive_sampling: false, motion_compensation: false, num_draws: 24, predictor: kalman,
+          pitch_range_deg: 10.0}
+grasp: {mode: static, settle_s: 2.0, reached_iterations: 3, reached_tolerance_deg: 8.0,
+        grasp_deadline_s: 30.0}
+seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: [0.02], time_s: 0.5,
+                camera: {eye_m: [1.0, 0.0, 1.0], target_m: [0.5, 0.0, 0.0]}}
+)",
+                                            "sections.yaml");
+  EXPECT_EQ(s.method, EpisodeMethod::kOpenLoop);
+  EXPECT_EQ(s.latency.kind, LatencyModel::Kind::kFixed);
+  EXPECT_DOUBLE_EQ(s.latency.fixed_s, 0.02);
+  EXPECT_FALSE(s.tracker.config.adaptive_sampling);
+  EXPECT_FALSE(s.tracker.config.motion_compensation);
+  EXPECT_EQ(s.tracker.config.sampler.nominal_draws, 24);
+  EXPECT_NEAR(s.tracker.config.sampler.pitch_range_rad, 10.0 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_EQ(s.tracker.predictor, PredictorKind::kKalman);
+  EXPECT_EQ(s.grasp.mode, GraspMode::kStatic);
+  EXPECT_DOUBLE_EQ(s.grasp.settle_s, 2.0);
+  EXPECT_EQ(s.grasp.config.reached_iterations, 3);
+  EXPECT_NEAR(s.grasp.config.reached_tolerance_rad, 8.0 * std::numbers::pi / 180.0, 1e-12);
+  EXPECT_DOUBLE_EQ(s.grasp.config.grasp_deadline_s, 30.0);
+  EXPECT_DOUBLE_EQ(s.seed_proposal.calibration_translation_sigma_m, 0.0);
+  EXPECT_EQ(s.seed_proposal.proposer.num_points, 10);
+  EXPECT_EQ(s.seed_proposal.proposer.depths_m, std::vector<double>{0.02});
+  EXPECT_DOUBLE_EQ(s.seed_proposal.time_s, 0.5);
+  EXPECT_EQ(s.seed_proposal.camera.eye_m, Eigen::Vector3d(1.0, 0.0, 1.0));
+
+  // defaults: a scenario with a human is a handover with the paper's 20 s window
+  const Scenario handover = LoadScenario(kSource + "/scenarios/handover_bottle.yaml");
+  EXPECT_EQ(handover.grasp.mode, GraspMode::kHandover);
+  EXPECT_DOUBLE_EQ(handover.grasp.config.grasp_deadline_s, 20.0);
+  EXPECT_EQ(handover.method, EpisodeMethod::kVfas);
+  EXPECT_EQ(handover.latency.kind, LatencyModel::Kind::kMeasured);
+}
+
+TEST(EpisodeRunnerTest, EveryShippedScenarioLoadsForRun) {
+  for (const char* name : {"demo_handover", "handover_bottle", "handover_bowl", "handover_mustard", "handover_small_box",
+                           "turntable_bottle", "turntable_bowl", "turntable_can", "turntable_mug"}) {
+    const Scenario s = LoadScenario(kSource + "/scenarios/" + name + ".yaml");
+    EXPECT_TRUE(s.judge.has_value()) << name;
+  }
+  for (int i = 1; i <= 10; ++i) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "/scenarios/tabletop/scene_%02d.yaml", i);
+    const Scenario s = LoadScenario(kSource + name);
+    EXPECT_TRUE(s.judge.has_value()) << name;
+    EXPECT_EQ(s.grasp.mode, GraspMode::kStatic) << name;
+  }
+}
+
+// Bad input names what is wrong.
+void ExpectScenarioError(const std::string& yaml, const std::string& needle) {
+  try {
+    LoadScenarioFromString(yaml, "bad.yaml");
+    ADD_FAILURE() << "no error for:\n" << yaml;
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
+  ExpectScenarioError("method: blind\n", "unknown method 'blind' (known: vfas, open_loop)");
+  ExpectScenarioError("latency: fast\n", "bad latency 'fast'");
+  ExpectScenarioError("latency: fixed:50\n", "fixed:50ms");
+  ExpectScenarioError("tracker: {evaluator: learned, weights: /nonexistent/model.pt}\n", "cannot find file '/nonexistent/model.pt'");
+  ExpectScenarioError("tracker: {weights: x.pt}\n", "only the learned evaluator takes weights");
+  ExpectScenarioError("tracker: {evaluator: neural}\n", "unknown evaluator 'neural'");
+  ExpectScenarioError("tracker: {predictor: psychic}\n", "unknown predictor 'psychic'");
+  ExpectScenarioError("grasp: {mode: handover}\n", "mode handover needs a `human` section");
+  ExpectScenarioError("grasp: {reached_iterations: 0}\n", "grasp.reached_iterations");
+  ExpectScenarioError("grasp: {servo_start_min_score: 1.0}\n", "servo_start_min_score");
+  ExpectScenarioError("seed_proposal: {min_range_m: 2.0, max_range_m: 1.0}\n", "must be greater than min_range_m");
+  ExpectScenarioError("seed_proposal: {depths_m: []}\n", "seed_proposal.depths_m");
+
+  EXPECT_THROW(LatencyModel::Parse("fixed:0ms"), std::invalid_argument);
+  EXPECT_THROW(LatencyModel::Parse("fixed:1e-3s"), std::invalid_argument);
+  EXPECT_THROW(ParseEpisodeMethod("vfas2"), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(LatencyModel::Parse("fixed:50ms").fixed_s, 0.05);
+  EXPECT_EQ(LatencyModel::Parse("fixed:0.25s").ToString(), "fixed:250ms");
+  EXPECT_EQ(LatencyModel::Parse("measured").kind, LatencyModel::Kind::kMeasured);
+
+  // no judge: nothing says what to grasp
+  const Scenario no_judge = LoadScenarioFromString("objects:\n  - {name: can, model: can}\n", "no_judge.yaml");
+  try {
+    RunEpisode(no_judge, {});
+    ADD_FAILURE() << "no error without a judge";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("judge"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace vfas::app

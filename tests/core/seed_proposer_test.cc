@@ -1,0 +1,178 @@
+#include "core/seed_proposer.h"
+
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "core/geometric_evaluator.h"
+#include "tests/core/synthetic_scene.h"
+
+namespace vfas::core {
+namespace {
+
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+using synthetic::TabletopScene;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+/// A scene camera a metre from the tabletop box, looking down at it at about 35°.
+Isometry3d SceneCamera() {
+  const Vector3d eye(1.1, -0.45, 0.6), target(0.5, 0.0, 0.03);
+  const Vector3d z = (target - eye).normalized();
+  const Vector3d x = z.cross(Vector3d::UnitZ()).normalized();
+  Isometry3d T = Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = eye;
+  return T;
+}
+
+CameraIntrinsics SceneIntrinsics() {
+  return CameraIntrinsics::FromFieldOfView(640, 480, 69.0 * kDeg, 2.0 * std::atan(std::tan(34.5 * kDeg) * 0.75));
+}
+
+/// The rendered scene and the box's mask (pixels whose point lies on the box, from the known
+/// geometry).
+struct SceneView {
+  RgbdFrame frame;
+  cv::Mat mask;
+};
+
+SceneView RenderScene(const TabletopScene& scene, const Isometry3d& T_base_camera, double noise_m = 0.0) {
+  SceneView view;
+  view.frame = synthetic::RenderFrame(SceneIntrinsics(), T_base_camera, {scene.box}, scene.table_z_m, 0.0,
+                                      noise_m, 7, 0.2, 3.0);
+  view.mask = cv::Mat(view.frame.depth.size(), CV_8UC1, cv::Scalar(0));
+  const CameraIntrinsics& k = view.frame.intrinsics;
+  const Isometry3d T_box_camera = scene.box.T_base_box.inverse() * T_base_camera;
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      const float z = view.frame.depth.at<float>(v, u);
+      if (z <= 0.f) continue;
+      const Vector3d p = T_box_camera * Vector3d((u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z);
+      if ((p.cwiseAbs() - scene.box.half_extents_m).maxCoeff() < 0.004) view.mask.at<std::uint8_t>(v, u) = 255;
+    }
+  }
+  return view;
+}
+
+TEST(SeedProposerTest, ProposesATopGraspOnTheBoxThatTheEvaluatorLikes) {
+  const TabletopScene scene;
+  const SceneView view = RenderScene(scene, SceneCamera(), 0.001);
+  GeometricEvaluator evaluator;
+  SeedProposer proposer(SeedProposerConfig{}, evaluator);
+  const SeedProposal proposal = proposer.Propose(view.frame, view.mask);
+  ASSERT_TRUE(proposal.found);
+  EXPECT_GT(proposal.num_target_pixels, 500);
+  EXPECT_GT(proposal.num_antipodal, 20);
+  EXPECT_LT(proposal.num_antipodal, proposal.num_sampled);
+  const Isometry3d& T = proposal.best.T_base_grasp;
+  // centred over the box (its top centre is (0.5, 0, 0.06)), fingers around its top, from above
+  EXPECT_NEAR(T.translation().x(), 0.5, 0.012);
+  EXPECT_NEAR(T.translation().y(), 0.0, 0.012);
+  EXPECT_NEAR(T.translation().z(), 0.04, 0.015);
+  EXPECT_GT(T.linear().col(2).dot(-Vector3d::UnitZ()), std::cos(25.0 * kDeg));
+  EXPECT_GT(proposal.best.quality, 0.5);
+  EXPECT_DOUBLE_EQ(proposal.best.feasibility, 1.0);
+  // ranked best first
+  for (std::size_t i = 1; i < proposal.ranked.size(); ++i) {
+    EXPECT_GE(proposal.ranked[i - 1].rank, proposal.ranked[i].rank);
+  }
+}
+
+TEST(SeedProposerTest, ACalibrationErrorMovesTheProposalWithIt) {
+  const TabletopScene scene;
+  const SceneView view = RenderScene(scene, SceneCamera());
+  GeometricEvaluator evaluator;
+  SeedProposer exact(SeedProposerConfig{}, evaluator);
+  const SeedProposal a = exact.Propose(view.frame, view.mask);
+  // the robot believes the camera sits 1.5 cm further along base +y than it does
+  SceneView believed = view;
+  believed.frame.T_base_camera.pretranslate(Vector3d(0.0, 0.015, 0.0));
+  SeedProposer shifted(SeedProposerConfig{}, evaluator);
+  const SeedProposal b = shifted.Propose(believed.frame, believed.mask);
+  ASSERT_TRUE(a.found);
+  ASSERT_TRUE(b.found);
+  EXPECT_NEAR(b.best.T_base_grasp.translation().y() - a.best.T_base_grasp.translation().y(), 0.015, 0.006);
+}
+
+TEST(SeedProposerTest, FeasibilityRanksAndTurnsTheGraspAboutItsApproach) {
+  const TabletopScene scene;
+  const SceneView view = RenderScene(scene, SceneCamera());
+  GeometricEvaluator evaluator;
+  SeedProposer proposer(SeedProposerConfig{}, evaluator);
+  // reachable only with the hand's x axis towards base +x (the other twin is "past a joint
+  // limit"), better the nearer its closing axis is to base y
+  int calls = 0;
+  const GraspFeasibility feasibility = [&calls](const Isometry3d& T) -> std::optional<double> {
+    ++calls;
+    if (T.linear().col(0).x() < 0.0) return std::nullopt;
+    return std::abs(T.linear().col(1).y());
+  };
+  const SeedProposal proposal = proposer.Propose(view.frame, view.mask, feasibility);
+  ASSERT_TRUE(proposal.found);
+  EXPECT_EQ(calls, proposal.num_feasibility_checks);
+  EXPECT_GT(calls, 0);
+  EXPECT_GE(proposal.best.T_base_grasp.linear().col(0).x(), 0.0);
+  for (const ProposedGrasp& g : proposal.ranked) {
+    EXPECT_GE(g.T_base_grasp.linear().col(0).x(), 0.0);
+    EXPECT_NEAR(g.rank, g.quality * (0.5 + 0.5 * g.feasibility), 1e-12);
+  }
+}
+
+TEST(SeedProposerTest, NothingReachableOrNoTargetFindsNothing) {
+  const TabletopScene scene;
+  const SceneView view = RenderScene(scene, SceneCamera());
+  GeometricEvaluator evaluator;
+  SeedProposer proposer(SeedProposerConfig{}, evaluator);
+  const SeedProposal unreachable =
+      proposer.Propose(view.frame, view.mask, [](const Isometry3d&) { return std::optional<double>(); });
+  EXPECT_FALSE(unreachable.found);
+  EXPECT_TRUE(unreachable.ranked.empty());
+  const cv::Mat empty(view.mask.size(), CV_8UC1, cv::Scalar(0));
+  const SeedProposal none = proposer.Propose(view.frame, empty);
+  EXPECT_FALSE(none.found);
+  EXPECT_EQ(none.num_target_pixels, 0);
+}
+
+TEST(SeedProposerTest, SameSeedSameProposal) {
+  const TabletopScene scene;
+  const SceneView view = RenderScene(scene, SceneCamera(), 0.001);
+  GeometricEvaluator evaluator;
+  SeedProposer a(SeedProposerConfig{}, evaluator), b(SeedProposerConfig{}, evaluator);
+  const SeedProposal pa = a.Propose(view.frame, view.mask), pb = b.Propose(view.frame, view.mask);
+  ASSERT_TRUE(pa.found);
+  EXPECT_TRUE(pa.best.T_base_grasp.isApprox(pb.best.T_base_grasp, 0.0));
+  EXPECT_EQ(pa.num_antipodal, pb.num_antipodal);
+}
+
+TEST(SeedProposerTest, RejectsBadInput) {
+  GeometricEvaluator evaluator;
+  SeedProposerConfig config;
+  config.num_points = 0;
+  EXPECT_THROW(SeedProposer(config, evaluator), std::invalid_argument);
+  config = {};
+  config.depths_m.clear();
+  EXPECT_THROW(SeedProposer(config, evaluator), std::invalid_argument);
+  config = {};
+  config.feasibility_weight = 1.5;
+  EXPECT_THROW(SeedProposer(config, evaluator), std::invalid_argument);
+
+  const TabletopScene scene;
+  const SceneView view = RenderScene(scene, SceneCamera());
+  SeedProposer proposer(SeedProposerConfig{}, evaluator);
+  EXPECT_THROW(proposer.Propose(view.frame, cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))), std::invalid_argument);
+  EXPECT_THROW(proposer.Propose(view.frame, cv::Mat(view.mask.size(), CV_32FC1, cv::Scalar(0))),
+               std::invalid_argument);
+  RgbdFrame no_depth = view.frame;
+  no_depth.depth = cv::Mat();
+  EXPECT_THROW(proposer.Propose(no_depth, view.mask), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vfas::core
