@@ -111,8 +111,8 @@ struct ClearanceReport {
 class CollisionWorld final {
  public:
   /// `kinematics` must outlive the world. Throws std::invalid_argument on a capsule whose link
-  /// the chain lacks, a non-positive radius, a negative length, a zero axis, an allowed pair
-  /// naming no link of the chain, or a negative or non-finite margin or step.
+  /// the chain lacks, a non-positive radius, a negative length, a zero axis, an allowed pair or
+  /// static-exempt link naming no link of the chain, or a negative or non-finite margin or step.
   CollisionWorld(const Kinematics& kinematics, const CollisionWorldConfig& config = {});
   ~CollisionWorld();
   CollisionWorld(const CollisionWorld&) = delete;
