@@ -118,6 +118,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using core::GraspPhase;
 
+// The video's own wrist camera noise (streams below 1000 are the scenario loader's, scenario.h).
+constexpr std::uint64_t kVideoWristSeedStream = 1000;
+
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -169,10 +172,18 @@ core::GraspPredictorConfig PredictorConfig(const TrackerSpec& spec) {
   return config;
 }
 
-/// Whether the grasp target may be between the fingers in `phase` (final approach on).
-bool TargetMayTouch(GraspPhase phase, bool grasped) {
+/// From the final approach on the fingers close in on the target (and in a handover on the
+/// hand holding it) by design.
+bool ClosingIn(GraspPhase phase, bool grasped) {
   return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
          phase == GraspPhase::kLifting || (phase == GraspPhase::kDone && grasped);
+}
+
+/// Whether the grasp target may be between the fingers in `phase`: from the pre-grasp on (the
+/// planner's finger envelope reaches past the finger tips, so the pre-grasp 8 cm back already
+/// touches it with margin).
+bool TargetMayTouch(GraspPhase phase, bool grasped) {
+  return phase == GraspPhase::kPreGrasp || ClosingIn(phase, grasped);
 }
 
 /// The state machine ignores estimates in these phases and steps at the control rate there.
@@ -186,7 +197,9 @@ bool StepsAtControlRate(GraspPhase phase) {
 /// human's capsules; all in the robot's base frame, refreshed by Update().
 class PlannerScene final {
  public:
-  PlannerScene(const Scenario& scenario, EpisodeScene& scene, planner::CollisionWorld* world)
+  /// `target_is_obstacle` false: the target is left out (the final approach's world, where the
+  /// grasp evaluator's collision term vouches for the fingers and the palm around it).
+  PlannerScene(const Scenario& scenario, EpisodeScene& scene, planner::CollisionWorld* world, bool target_is_obstacle)
       : scene_(scene), world_(world), T_base_world_(scene.robot().T_world_base().inverse()) {
     AddStaticScene(scenario, world_);  // the table and the obstacles
     if (scenario.turntable) {
@@ -207,7 +220,13 @@ class PlannerScene final {
     const auto& objects = scene.world().objects();
     for (std::size_t i = 0; i < objects.size(); ++i) {
       bounds_object_.push_back(humansim::CollisionBounds(objects[i]->model(), Eigen::Isometry3d::Identity()));
-      if (objects[i].get() == scene.target()) world_->SetTarget(static_cast<int>(i));
+      if (objects[i].get() == scene.target()) {
+        if (target_is_obstacle) {
+          world_->SetTarget(static_cast<int>(i));
+        } else {
+          skipped_ = static_cast<int>(i);
+        }
+      }
     }
     Update();
   }
@@ -216,6 +235,7 @@ class PlannerScene final {
   void Update() {
     const auto& objects = scene_.world().objects();
     for (std::size_t i = 0; i < objects.size(); ++i) {
+      if (static_cast<int>(i) == skipped_) continue;
       const Eigen::AlignedBox3d& b = bounds_object_[i];
       planner::Box box;
       box.T_base_box = T_base_world_ * objects[i]->T_world_object() * Eigen::Translation3d(b.center());
@@ -236,6 +256,7 @@ class PlannerScene final {
   planner::CollisionWorld* world_;
   Eigen::Isometry3d T_base_world_;
   std::vector<Eigen::AlignedBox3d> bounds_object_;  // object frame
+  int skipped_ = -1;                                // the target, when it is no obstacle
   std::vector<planner::Capsule> capsules_;
 };
 
@@ -358,11 +379,13 @@ nlohmann::json ProposalJson(const SeedProposalResult& r) {
   return j;
 }
 
-/// The planner's IK feasibility of a grasp: its best collision-free IK solution's distance from
-/// the joint limits, and its pre-grasp's (the smaller of the two); nullopt when either has none.
+/// The planner's IK feasibility of a grasp: the smallest distance from the joint limits of the
+/// best collision-free IK solutions of the grasp, its pre-grasp and (view_distance_m > 0) the
+/// pose the robot views it from; nullopt when one of them has none.
 core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, const planner::CollisionWorld& world,
-                                       const Eigen::VectorXd& q_now, double pregrasp_offset_m) {
-  return [&kinematics, &world, q_now, pregrasp_offset_m](const Eigen::Isometry3d& T_base_grasp) -> std::optional<double> {
+                                       const Eigen::VectorXd& q_now, double pregrasp_offset_m, double view_distance_m) {
+  return [&kinematics, &world, q_now, pregrasp_offset_m,
+          view_distance_m](const Eigen::Isometry3d& T_base_grasp) -> std::optional<double> {
     planner::IkOptions options;
     options.num_random_seeds = 4;
     options.max_solutions = 3;
@@ -380,7 +403,14 @@ core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, co
     const Eigen::VectorXd grasp_seeds[] = {pre->q, q_now};
     const auto grasp = best_valid(T_base_grasp, planner::TargetContact::kBetweenFingers, grasp_seeds);
     if (!grasp) return std::nullopt;
-    return std::min(pre->limit_score, grasp->limit_score);
+    double score = std::min(pre->limit_score, grasp->limit_score);
+    if (view_distance_m > 0.0) {
+      const auto view = best_valid(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -view_distance_m),
+                                   planner::TargetContact::kForbidden, seeds);
+      if (!view) return std::nullopt;
+      score = std::min(score, view->limit_score);
+    }
+    return score;
   };
 }
 
@@ -418,6 +448,10 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     throw std::invalid_argument("grasp.mode handover needs a `human` section");
   }
   const bool handover_init = grasp.mode == GraspMode::kHandover && method == EpisodeMethod::kVfas;
+  // static scenes: the robot closes in on the tracked seed while tracking (seed_proposal.view_distance_m)
+  const bool closes_in_to_view =
+      !handover_init && method == EpisodeMethod::kVfas && scenario.seed_proposal.view_distance_m > 0.0;
+  bool view_unreachable = false;
 
   const Clock::time_point wall_start = Clock::now();
   EpisodeScene scene(scenario, scenario.duration_s, seed);  // the human's script: the scenario's length
@@ -439,15 +473,16 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   const bool predicting = scenario.tracker.predictor != PredictorKind::kNone;
 
   // (planner) kinematics, collision world, goal wrapper
-  // (from the final approach on, a second world and wrapper with the final human margin)
+  // (from the final approach on, a second world and wrapper: the final human margin, no
+  // slowdown, and the target no obstacle)
   const planner::Kinematics kinematics(MakeKinematicsConfig(scenario));
   planner::CollisionWorld collision(kinematics, MakeCollisionWorldConfig(scenario));
-  PlannerScene planner_scene(scenario, scene, &collision);
+  PlannerScene planner_scene(scenario, scene, &collision, true);
   planner::GoalWrapper wrapper(collision, WrapperConfig(scenario, latency));
   planner::CollisionWorldConfig near_config = MakeCollisionWorldConfig(scenario);
   near_config.human_margin_m = std::min(near_config.human_margin_m, grasp.final_human_margin_m);
   planner::CollisionWorld collision_near(kinematics, near_config);
-  PlannerScene planner_scene_near(scenario, scene, &collision_near);
+  PlannerScene planner_scene_near(scenario, scene, &collision_near, false);
   planner::GoalWrapperConfig near_wrapper_config = WrapperConfig(scenario, latency);
   near_wrapper_config.min_speed_scale = 1.0;  // near the object by design: the approach speed limits
   planner::GoalWrapper wrapper_near(collision_near, near_wrapper_config);
@@ -461,7 +496,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   if (!options.video_path.empty()) {
     video = std::make_unique<EpisodeVideo>(options.video_path, scenario.output.video_fps, scenario.wrist_camera.max_range_m);
     video_wrist = std::make_unique<twin::SimWristCamera>(renderer, world, robot, scenario.wrist_camera,
-                                                         DeriveSeed(seed, kTrackerSeedStream + 200));
+                                                         DeriveSeed(seed, kVideoWristSeedStream));
     view = twin::MakeViewCamera(scenario.view_camera);
   }
 
@@ -473,6 +508,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   const double control_dt = static_cast<double>(control_every) * dt;
   const double frame_period_s = 1.0 / scenario.wrist_camera.fps;
   const std::int64_t end_step = std::llround(duration_s / dt);
+  // the first frame due at or after t
   const auto frame_index_at = [&](double t) { return static_cast<std::int64_t>(std::ceil(t / frame_period_s - 1e-9)); };
 
   // episode state
@@ -557,7 +593,9 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     if (!started && !proposal_failed_at && t + 1e-9 >= scenario.seed_proposal.time_s) {
       const Eigen::VectorXd q_now = robot.q();
       proposal = ProposeSeed(scenario.seed_proposal, world, robot.T_world_base(), renderer, target, scenario.render,
-                             *evaluator, MakeFeasibility(kinematics, collision, q_now, grasp.config.pregrasp_offset_m),
+                             *evaluator,
+                             MakeFeasibility(kinematics, collision, q_now, grasp.config.pregrasp_offset_m,
+                                             closes_in_to_view ? scenario.seed_proposal.view_distance_m : 0.0),
                              DeriveSeed(seed, kProposerSeedStream), DeriveSeed(seed, kCalibrationSeedStream));
       if (proposal->proposal.found) {
         start_machine(t);
@@ -614,7 +652,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       // (frame due, tracker free) -> Step around the seed; the result applies after the latency
       if (!pending && machine.phase() != GraspPhase::kDone &&
           t + 1e-9 >= static_cast<double>(next_frame_index) * frame_period_s) {
-        const std::int64_t index = frame_index_at(t);
+        // the latest frame due (the camera streams; a busy tracker drops what came meanwhile)
+        const auto index = static_cast<std::int64_t>(std::floor(t / frame_period_s + 1e-9));
         frames_skipped += std::max<std::int64_t>(0, index - next_frame_index);
         next_frame_index = index + 1;
         PendingResult p;
@@ -637,7 +676,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     } else if (started && method == EpisodeMethod::kOpenLoop && !StepsAtControlRate(machine.phase()) &&
                t + 1e-9 >= static_cast<double>(next_frame_index) * frame_period_s) {
       // the seed, blind, at the camera's rate
-      next_frame_index = frame_index_at(t) + 1;
+      next_frame_index = static_cast<std::int64_t>(std::floor(t / frame_period_s + 1e-9)) + 1;
       core::GraspEstimate estimate;
       estimate.valid = true;
       estimate.T_base_grasp = proposal->T_base_seed;
@@ -658,14 +697,14 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       // (command) -> goal; static scenes close in on the tracked seed while the state machine
       // tracks (it holds there)
       bool hold = !started || command.hold;
+      bool viewing = false;
       double max_speed_mps = command.max_speed_mps;
       Eigen::Isometry3d T_base_goal = command.T_base_goal;
-      const double view_m = scenario.seed_proposal.view_distance_m;
-      if (started && !handover_init && method == EpisodeMethod::kVfas && view_m > 0.0 &&
-          machine.phase() == GraspPhase::kTracking) {
+      if (started && closes_in_to_view && !view_unreachable && machine.phase() == GraspPhase::kTracking) {
         hold = false;
         max_speed_mps = grasp.config.servo_speed_mps;
-        T_base_goal = machine.seed() * Eigen::Translation3d(0.0, 0.0, -view_m);
+        T_base_goal = machine.seed() * Eigen::Translation3d(0.0, 0.0, -scenario.seed_proposal.view_distance_m);
+        viewing = true;
       }
       planner::TickOptions tick;
       tick.hold = hold;
@@ -678,7 +717,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       tick.contact = started && TargetMayTouch(machine.phase(), g.is_grasped) ? planner::TargetContact::kBetweenFingers
                                                                               : planner::TargetContact::kForbidden;
       // (contact mode) -> the wrapper: a switch restarts the other from the measured state
-      const bool near = tick.contact == planner::TargetContact::kBetweenFingers;
+      const bool near = started && ClosingIn(machine.phase(), g.is_grasped);
       if (near != near_active) (near ? wrapper_near : wrapper).Reset();
       near_active = near;
       (near ? planner_scene_near : planner_scene).Update();
@@ -701,6 +740,11 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                          {"clearance_m", nearest.distance_m}});
       }
       last_wrapper_status = result.status;
+      // a viewing pose the robot cannot reach: it tracks from where it is (holding)
+      if (viewing && result.status == planner::WrapperStatus::kUnreachable) {
+        view_unreachable = true;
+        spdlog::info("t = {:.3f} s: the viewing pose is unreachable; tracking from here", t);
+      }
       q_from = q_to;
       q_to = result.q_target;
     }

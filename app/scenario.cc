@@ -999,6 +999,10 @@ void ApplyOverride(YAML::Node root, const ScenarioOverride& o, const std::string
       node[key] = value;
       return;
     }
+    if (!node[key].IsDefined()) {
+      if (index) fail(Quote(key) + " has no element " + std::to_string(*index));
+      node[key] = YAML::Node(YAML::NodeType::Map);  // a section the scenario leaves at its defaults
+    }
     YAML::Node child = node[key];
     if (index) {
       if (!child.IsSequence() || *index >= child.size()) fail(Quote(key) + " has no element " + std::to_string(*index));

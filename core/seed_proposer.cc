@@ -211,35 +211,33 @@ void SeedProposer::ExtractTarget(const RgbdFrame& frame, const cv::Mat& target_m
 bool SeedProposer::IsAntipodal(const Eigen::Isometry3d& T_base_grasp) const {
   const PandaHandGeometry& h = config_.hand;
   const Eigen::Isometry3d T_grasp_base = T_base_grasp.inverse();
-  const double reach_y = h.opening_half_width_m + h.finger_thickness_m + 0.02;
+  const Eigen::Matrix3d R_grasp_base = T_grasp_base.linear();
+  // the target between the fingers: the slab they sweep, inside the opening less the margin
+  const double inside_y = h.opening_half_width_m - config_.opening_margin_m;
+  const auto in_slab = [&](const Eigen::Vector3d& q) {
+    return std::abs(q.x()) <= h.finger_half_width_x_m && q.z() >= h.finger_z_min_m && q.z() <= h.finger_z_max_m &&
+           std::abs(q.y()) < inside_y;
+  };
   double y_left = -std::numeric_limits<double>::infinity();
   double y_right = std::numeric_limits<double>::infinity();
   int left = 0, right = 0;
-  // the slab the fingers sweep
   for (const SurfacePoint& s : target_points_) {
     const Eigen::Vector3d q = T_grasp_base * s.p_base;
-    if (std::abs(q.x()) > h.finger_half_width_x_m || q.z() < h.finger_z_min_m || q.z() > h.finger_z_max_m ||
-        std::abs(q.y()) > reach_y) {
-      continue;
-    }
+    if (!in_slab(q)) continue;
     if (q.y() >= 0.0) ++left; else ++right;
     y_left = std::max(y_left, q.y());
     y_right = std::min(y_right, q.y());
   }
   if (left < config_.min_side_points || right < config_.min_side_points) return false;
-  if (std::max(y_left, -y_right) > h.opening_half_width_m - config_.opening_margin_m) return false;
   // the outermost strip of each side: its mean normal, projected on the closing plane, must lie
   // within the cone about the outward closing direction (a normal facing the approach is a cap
-  // whose unseen wall runs along z: accepted)
+  // whose unseen wall runs along z: accepted). Material the fingers would hit is the
+  // evaluator's to judge.
   constexpr double kStripM = 0.004;
   Eigen::Vector3d n_left = Eigen::Vector3d::Zero(), n_right = Eigen::Vector3d::Zero();
-  const Eigen::Matrix3d R_grasp_base = T_grasp_base.linear();
   for (const SurfacePoint& s : target_points_) {
     const Eigen::Vector3d q = T_grasp_base * s.p_base;
-    if (std::abs(q.x()) > h.finger_half_width_x_m || q.z() < h.finger_z_min_m || q.z() > h.finger_z_max_m ||
-        std::abs(q.y()) > reach_y) {
-      continue;
-    }
+    if (!in_slab(q)) continue;
     if (q.y() >= y_left - kStripM) n_left += R_grasp_base * s.n_base;
     if (q.y() <= y_right + kStripM) n_right += R_grasp_base * s.n_base;
   }

@@ -16,12 +16,14 @@
 ///                                closing axis y at num_rotations angles in the tangent plane
 ///                                over [0, π), the TCP at each of depths_m past p along z
 ///   (candidates, target cloud) -> the antipodal test: in the slab the fingers sweep
-///                                (|x| <= finger half-width, finger z range), the target's points
-///                                must reach both sides of the grasp centre along y, span less
-///                                than the opening less opening_margin_m, and the outermost
-///                                point on each side must carry a normal within
-///                                antipodal_cone_deg of the closing axis (pointing away from
-///                                the centre): a contact pair inside the friction cone
+///                                (|x| <= finger half-width, finger z range) inside the opening
+///                                less opening_margin_m, the target's points must reach both
+///                                sides of the grasp centre along y, and the outermost strip on
+///                                each side must carry a normal within antipodal_cone_deg of the
+///                                closing axis (pointing away from the centre): a contact pair
+///                                inside the friction cone. A normal facing the approach (a cap
+///                                seen from above, whose walls the camera cannot see) passes;
+///                                material in the fingers' way is the evaluator's to judge.
 ///   (scene cloud, survivors)  -> crops (GraspCropper) -> Q (GraspEvaluator), in batches
 ///   (best Q first)            -> feasibility f ∈ [0, 1] of the grasp and of its twin turned
 ///                                by π about the approach (the Panda hand is symmetric), the
@@ -59,7 +61,7 @@ struct SeedProposerConfig {
   double normal_max_depth_step_m = 0.01; ///< neighbours deeper or shallower than this are left out
   int min_normal_points = 6;             ///< fewer neighbours: the pixel gets no normal
   double antipodal_cone_deg = 30.0;      ///< contact normals within this of the closing axis
-  double opening_margin_m = 0.005;       ///< the target must be this much narrower than the opening
+  double opening_margin_m = 0.005;       ///< contacts at least this far inside the opening, m
   int min_side_points = 3;               ///< target points needed on each side of the centre
   /// Scene points read around the target for the crops (pixel stride grows to stay within).
   int max_scene_points = 30000;

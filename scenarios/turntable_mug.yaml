@@ -4,7 +4,7 @@
 # The campaign scenarios/campaigns/turntable.yaml varies the object and the radius (6, 10, 14 cm).
 name: turntable_mug
 seed: 1
-duration_s: 10.0
+duration_s: 20.0   # as long as the judge waits (`vfas run`)
 
 robot:
   # over the disc's centre, the wrist camera about 0.3 m above it

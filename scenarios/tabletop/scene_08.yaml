@@ -3,7 +3,7 @@
 # the campaign scenarios/campaigns/static.yaml runs every scene.
 name: tabletop_08
 seed: 8
-duration_s: 10.0
+duration_s: 30.0   # `vfas run`: proposal, tracking, servo, approach, grasp and lift take 8-20 s
 
 robot:
   q_initial: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # ready pose, hand down

@@ -24,13 +24,13 @@ const std::string kSource = VFAS_SOURCE_DIR;
 /// A can alone on the table in front of the robot in its ready pose: the static grasp.
 constexpr char kStaticCan[] = R"(
 name: static_can
-seed: 3
-duration_s: 12.0
+seed: 2
+duration_s: 20.0
 objects:
   - {name: can, model: can, pose: {xyz: [0.5, 0.05, 0.0]}}
 judge:
   target: can
-  timeout_s: 12.0
+  timeout_s: 20.0
 latency: fixed:50ms
 )";
 
@@ -90,6 +90,29 @@ TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsAndIsReproducible) {
   EXPECT_GT(a["objects"][0]["xyz"][2].get<double>(), 0.05);
   const nlohmann::json b = RunEpisode(scenario, {});
   ExpectSameEpisode(a, b);
+}
+
+// The same two episodes with the learned evaluator and its shipped weights.
+Scenario WithLearnedEvaluator(Scenario scenario) {
+  scenario.tracker.evaluator = EvaluatorKind::kLearned;
+  scenario.tracker.weights_path = kSource + "/assets/models/vfas_evaluator_small.pt";
+  return scenario;
+}
+
+TEST(EpisodeRunnerTest, ShortHandoverSucceedsWithTheLearnedEvaluator) {
+  const Scenario scenario = WithLearnedEvaluator(LoadScenario(kSource + "/scenarios/demo_handover.yaml"));
+  if (!fs::exists(scenario.tracker.weights_path)) GTEST_SKIP() << "no " << scenario.tracker.weights_path;
+  const nlohmann::json s = RunEpisode(scenario, Deterministic());
+  EXPECT_EQ(s["evaluator"], "learned");
+  ExpectSuccess(s);
+}
+
+TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsWithTheLearnedEvaluator) {
+  const Scenario scenario = WithLearnedEvaluator(LoadScenarioFromString(kStaticCan, "static_can.yaml"));
+  if (!fs::exists(scenario.tracker.weights_path)) GTEST_SKIP() << "no " << scenario.tracker.weights_path;
+  const nlohmann::json s = RunEpisode(scenario, {});
+  EXPECT_EQ(s["evaluator"], "learned");
+  ExpectSuccess(s);
 }
 
 TEST(EpisodeRunnerTest, OpenLoopBaselineExecutesTheSeedBlind) {

@@ -450,5 +450,26 @@ TEST_F(ScenarioFileTest, ErrorsNameTheFileAsGiven) {
   }
 }
 
+TEST_F(ScenarioFileTest, OverridesCreateSectionsTheFileLeavesOut) {
+  WriteFile(dir_ / "bare.yaml", "seed: 1\n");
+  const std::string path = (dir_ / "bare.yaml").string();
+  const Scenario s = LoadScenario(path, {{"tracker.num_draws", "24"}, {"seed", "4"}});
+  EXPECT_EQ(s.seed, 4u);
+  EXPECT_EQ(s.tracker.config.sampler.nominal_draws, 24);
+  // a missing section is created, but its keys are still checked, and a missing list has no index
+  try {
+    LoadScenario(path, {{"tracker.num_drawz", "5"}});
+    ADD_FAILURE() << "no ScenarioError";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("tracker.num_drawz: unknown key"), std::string::npos) << e.what();
+  }
+  try {
+    LoadScenario(path, {{"objects[0].name", "can"}});
+    ADD_FAILURE() << "no ScenarioError";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": override 'objects[0].name': 'objects' has no element 0");
+  }
+}
+
 }  // namespace
 }  // namespace vfas::app
