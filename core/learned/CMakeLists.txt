@@ -9,8 +9,12 @@ get_directory_property(_torch_targets IMPORTED_TARGETS)
 foreach(_target IN LISTS _torch_targets)
   set_target_properties(${_target} PROPERTIES IMPORTED_GLOBAL TRUE)
 endforeach()
+# Debian's libtorch runs at::parallel_for on OpenMP, and parallel_for is a header template whose
+# `#pragma omp parallel` is compiled into the caller: without -fopenmp here it silently runs on one
+# thread (measured: the evaluator's 51-crop batch used one of the two cores).
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 add_library(vfas_torch INTERFACE)
-target_link_libraries(vfas_torch INTERFACE ${TORCH_LIBRARIES})
+target_link_libraries(vfas_torch INTERFACE ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX)
 
 vfas_library(vfas_core_learned)
 target_link_libraries(vfas_core_learned PUBLIC vfas_core PRIVATE vfas_torch nlohmann_json::nlohmann_json)

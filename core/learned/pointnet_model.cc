@@ -357,6 +357,7 @@ void PointNetInference::Run(std::span<const float> points_xyz, int points_per_cr
   const std::int64_t c2 = config_.sa2.mlp.back();
   // (crops) -> qualities, crop by crop on the intra-op threads
   at::parallel_for(0, crops, 1, [&](std::int64_t begin, std::int64_t end) {
+    const torch::InferenceMode worker_inference;  // thread-local: the workspaces are inference tensors
     Workspace& w = workspaces_[at::get_thread_num()];
     for (std::int64_t c = begin; c < end; ++c) {
       CropGroupingOutput out;
