@@ -17,7 +17,7 @@ namespace {
 struct TrackArgs {
   TrackOptions options;
   std::string seed_pose;
-  std::string evaluator = "geometric";
+  std::string evaluator = "learned";
   bool fixed_seed = false;
   std::uint64_t tracker_seed = 1;
   double max_association_difference_s = 0.02;
@@ -80,7 +80,7 @@ Command AddTrackCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--video", args->options.video_path, "write an MP4: wrist RGB with the tracked grasp | depth | chart");
   cmd->add_option("--json", args->options.json_path, "write the tracked grasp trajectory, per frame");
-  cmd->add_option("--evaluator", args->evaluator, "grasp evaluator: geometric or learned")
+  cmd->add_option("--evaluator", args->evaluator, "grasp evaluator: learned (the shipped network) or geometric")
       ->capture_default_str();
   cmd->add_option("--weights", args->options.weights_path,
                   "learned evaluator weights (default: the shipped assets/models/vfas_evaluator_small.pt)");

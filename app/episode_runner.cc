@@ -142,7 +142,9 @@ nlohmann::json Stats(std::vector<double> values) {
 std::unique_ptr<core::GraspEvaluator> MakeEvaluator(const TrackerSpec& spec) {
   switch (spec.evaluator) {
     case EvaluatorKind::kGeometric: return std::make_unique<core::GeometricEvaluator>();
-    case EvaluatorKind::kLearned: return std::make_unique<core::learned::LearnedEvaluator>(spec.weights_path);
+    case EvaluatorKind::kLearned:
+      return std::make_unique<core::learned::LearnedEvaluator>(
+          spec.weights_path.empty() ? core::learned::DefaultEvaluatorWeightsPath() : std::filesystem::path(spec.weights_path));
   }
   throw std::logic_error("MakeEvaluator: unknown evaluator kind");
 }

@@ -507,8 +507,9 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   } else if (spec.evaluator == EvaluatorKind::kLearned) {
     std::error_code error;
     if (!fs::is_regular_file(kDefaultWeightsPath, error)) {
-      evaluator->Fail("the learned evaluator's default weights " + Quote(kDefaultWeightsPath) +
-                      " do not exist; give tracker.weights");
+      (evaluator ? *evaluator : value)
+          .Fail("the learned evaluator's default weights " + Quote(kDefaultWeightsPath) +
+                " do not exist; give tracker.weights or set tracker.evaluator: geometric");
     }
     spec.weights_path = kDefaultWeightsPath;
   }

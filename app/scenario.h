@@ -121,8 +121,11 @@ enum class PredictorKind {
 
 /// `tracker:`: the VFAS tracker, its evaluator and the motion predictor.
 struct TrackerSpec {
-  EvaluatorKind evaluator = EvaluatorKind::kGeometric;
-  /// kLearned: absolute path of the weights file (default assets/models/vfas_evaluator_small.pt).
+  /// The paper's method scores with the learned network; the geometric evaluator is the
+  /// training-free baseline.
+  EvaluatorKind evaluator = EvaluatorKind::kLearned;
+  /// kLearned: absolute path of the weights file; empty: the shipped model
+  /// (core::learned::DefaultEvaluatorWeightsPath(), assets/models/vfas_evaluator_small.pt).
   std::string weights_path;
   /// The tracker (its seed is derived from the scenario's at run time).
   core::VfasTrackerConfig config;

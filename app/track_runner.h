@@ -25,7 +25,7 @@ struct TrackOptions {
   /// The first seed, in the recording's base frame (the camera's frame when the recording has
   /// no extrinsics).
   Eigen::Isometry3d T_base_seed = Eigen::Isometry3d::Identity();
-  EvaluatorKind evaluator = EvaluatorKind::kGeometric;
+  EvaluatorKind evaluator = EvaluatorKind::kLearned;
   /// kLearned: the weights file; empty: the shipped model (core::learned::DefaultEvaluatorWeightsPath).
   std::string weights_path;
   core::VfasTrackerConfig tracker;  ///< defaults: FACTS.md §1

@@ -30,12 +30,12 @@ method: vfas
 latency: measured
 
 tracker:
-  evaluator: geometric
+  evaluator: learned              # the shipped network (assets/models/); `geometric` needs no weights
 
 grasp:
   mode: handover
-  # The paper's 0.85 for "tracked at the pre-grasp" was set on its network's scores; the
-  # geometric evaluator's best score at a good pre-grasp scatters over 0.5-0.9 from frame to frame
-  # (depth noise, grazing holes), so five in a row above 0.85 rarely happen. 0.6 keeps the rule's
-  # intent (a confident grasp, tracked within 2.5 cm and 5 degrees for five iterations).
+  # The paper's 0.85 for "tracked at the pre-grasp" was set on its network's scores; ours (and
+  # the geometric evaluator's) best score at a good pre-grasp scatters over 0.5-0.9 from frame to
+  # frame (depth noise, grazing holes), so five in a row above 0.85 rarely happen. 0.6 keeps the
+  # rule's intent (a confident grasp, tracked within 2.5 cm and 5 degrees for five iterations).
   reached_min_score: 0.6

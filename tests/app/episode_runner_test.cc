@@ -62,8 +62,9 @@ void ExpectSuccess(const nlohmann::json& s) {
 TEST(EpisodeRunnerTest, ShortHandoverSucceedsAndIsReproducible) {
   Scenario scenario = LoadScenario(kSource + "/scenarios/demo_handover.yaml");
   ASSERT_EQ(scenario.grasp.mode, GraspMode::kHandover);
-  ASSERT_EQ(scenario.tracker.evaluator, EvaluatorKind::kGeometric);
+  ASSERT_EQ(scenario.tracker.evaluator, EvaluatorKind::kLearned);  // the default: the shipped network
   const nlohmann::json a = RunEpisode(scenario, Deterministic());
+  EXPECT_EQ(a["evaluator"], "learned");
   ExpectSuccess(a);
   EXPECT_EQ(a["latency"], "fixed:50ms");
   EXPECT_EQ(a["method"], "vfas");
@@ -81,7 +82,8 @@ TEST(EpisodeRunnerTest, ShortHandoverSucceedsAndIsReproducible) {
 TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsAndIsReproducible) {
   const Scenario scenario = LoadScenarioFromString(kStaticCan, "static_can.yaml");
   ASSERT_EQ(scenario.grasp.mode, GraspMode::kStatic);
-  const nlohmann::json a = RunEpisode(scenario, {});
+  ASSERT_EQ(scenario.tracker.evaluator, EvaluatorKind::kLearned);
+  const nlohmann::json a = RunEpisode(scenario, {});  // the scenario's latency: fixed:50ms
   ExpectSuccess(a);
   ASSERT_TRUE(a["seed_proposal"].is_object());
   EXPECT_TRUE(a["seed_proposal"]["found"].get<bool>());
@@ -92,26 +94,24 @@ TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsAndIsReproducible) {
   ExpectSameEpisode(a, b);
 }
 
-// The same two episodes with the learned evaluator and its shipped weights.
-Scenario WithLearnedEvaluator(Scenario scenario) {
-  scenario.tracker.evaluator = EvaluatorKind::kLearned;
-  scenario.tracker.weights_path = kSource + "/assets/models/vfas_evaluator_small.pt";
+// The same two episodes with the training-free geometric evaluator.
+Scenario WithGeometricEvaluator(Scenario scenario) {
+  scenario.tracker.evaluator = EvaluatorKind::kGeometric;
+  scenario.tracker.weights_path.clear();
   return scenario;
 }
 
-TEST(EpisodeRunnerTest, ShortHandoverSucceedsWithTheLearnedEvaluator) {
-  const Scenario scenario = WithLearnedEvaluator(LoadScenario(kSource + "/scenarios/demo_handover.yaml"));
-  if (!fs::exists(scenario.tracker.weights_path)) GTEST_SKIP() << "no " << scenario.tracker.weights_path;
+TEST(EpisodeRunnerTest, ShortHandoverSucceedsWithTheGeometricEvaluator) {
+  const Scenario scenario = WithGeometricEvaluator(LoadScenario(kSource + "/scenarios/demo_handover.yaml"));
   const nlohmann::json s = RunEpisode(scenario, Deterministic());
-  EXPECT_EQ(s["evaluator"], "learned");
+  EXPECT_EQ(s["evaluator"], "geometric");
   ExpectSuccess(s);
 }
 
-TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsWithTheLearnedEvaluator) {
-  const Scenario scenario = WithLearnedEvaluator(LoadScenarioFromString(kStaticCan, "static_can.yaml"));
-  if (!fs::exists(scenario.tracker.weights_path)) GTEST_SKIP() << "no " << scenario.tracker.weights_path;
+TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsWithTheGeometricEvaluator) {
+  const Scenario scenario = WithGeometricEvaluator(LoadScenarioFromString(kStaticCan, "static_can.yaml"));
   const nlohmann::json s = RunEpisode(scenario, {});
-  EXPECT_EQ(s["evaluator"], "learned");
+  EXPECT_EQ(s["evaluator"], "geometric");
   ExpectSuccess(s);
 }
 
@@ -220,7 +220,8 @@ TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
   ExpectScenarioError("latency: fast\n", "bad latency 'fast'");
   ExpectScenarioError("latency: fixed:50\n", "fixed:50ms");
   ExpectScenarioError("tracker: {evaluator: learned, weights: /nonexistent/model.pt}\n", "cannot find file '/nonexistent/model.pt'");
-  ExpectScenarioError("tracker: {weights: x.pt}\n", "only the learned evaluator takes weights");
+  ExpectScenarioError("tracker: {evaluator: geometric, weights: x.pt}\n", "only the learned evaluator takes weights");
+  ExpectScenarioError("tracker: {weights: x.pt}\n", "tracker.weights: cannot find file 'x.pt'");
   ExpectScenarioError("tracker: {evaluator: neural}\n", "unknown evaluator 'neural'");
   ExpectScenarioError("tracker: {predictor: psychic}\n", "unknown predictor 'psychic'");
   ExpectScenarioError("grasp: {mode: handover}\n", "mode handover needs a `human` section");

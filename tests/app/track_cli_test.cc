@@ -86,7 +86,7 @@ TEST_F(TrackCliTest, TracksTheRecordingAndWritesTheTrajectoryAndTheVideo) {
 
   std::ifstream in(json);
   const nlohmann::json summary = nlohmann::json::parse(in);
-  EXPECT_EQ(summary["evaluator"], "geometric");
+  EXPECT_EQ(summary["evaluator"], "learned");
   EXPECT_EQ(summary["camera"]["width"], 320);
   EXPECT_EQ(summary["reader"]["camera_poses"], "per frame");
   ASSERT_EQ(summary["frames"].size(), 12u);
