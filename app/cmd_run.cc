@@ -11,6 +11,9 @@
 #include "app/commands.h"
 #include "app/episode_runner.h"
 #include "app/scenario.h"
+#include "app/track_runner.h"
+#include "hw/live_backend.h"
+#include "hw/tum_recording.h"
 
 namespace vfas::app::cli {
 namespace {
@@ -42,6 +45,32 @@ double Number(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : 0.0;
 }
 
+// backend: replay: the scenario's tracker on its recording, with the recorded seeds.
+int ReplayScenario(const RunArgs& args, const Scenario& scenario, const EpisodeOptions& options) {
+  if (!options.video_path.empty() || !options.record_dir.empty()) {
+    std::cerr << "error: " << args.scenario_path << ": backend replay takes neither --video nor --record "
+              << "(`vfas track RECORDING --video` draws a recording)\n";
+    return kExitBadInput;
+  }
+  nlohmann::json summary;
+  try {
+    summary = RunReplayEpisode(scenario, options.json_path);
+  } catch (const hw::RecordingError& e) {
+    std::cerr << "error: " << args.scenario_path << ": replay.path: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << args.scenario_path << ": " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  std::printf("%s (replay of %s, %s evaluator): %d of %d frames tracked (mean score %.3f, %.1f ms per step)\n",
+              scenario.name.c_str(), summary["recording"].get<std::string>().c_str(),
+              summary["evaluator"].get<std::string>().c_str(), summary["frames_valid"].get<int>(),
+              summary["frames_stepped"].get<int>(), summary["mean_score"].get<double>(),
+              summary["mean_step_ms"].get<double>());
+  if (!options.json_path.empty()) std::printf("summary: %s\n", options.json_path.c_str());
+  return kExitOk;
+}
+
 int RunEpisodeCommand(RunArgs& args) {
   EpisodeOptions options = args.options;
   if (!args.latency.empty()) options.latency = LatencyModel::Parse(args.latency);
@@ -66,9 +95,25 @@ int RunEpisodeCommand(RunArgs& args) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
   }
+  if (scenario.backend.kind == BackendKind::kReplay) return ReplayScenario(args, scenario, options);
+  if (scenario.backend.kind == BackendKind::kLive) {
+    try {
+      hw::RequireLiveBackend(scenario.backend.live.camera, scenario.backend.live.robot);
+    } catch (const std::exception& e) {
+      std::cerr << "error: " << args.scenario_path << ": backend live: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+    std::cerr << "error: " << args.scenario_path
+              << ": backend live: the closed loop on the real robot is not wired into `vfas run` yet; the camera "
+                 "and robot ports (hw/live_backend.h) and `vfas track` on their recordings are\n";
+    return kExitBadInput;
+  }
   nlohmann::json summary;
   try {
     summary = RunEpisode(scenario, options);
+  } catch (const hw::RecordingError& e) {
+    std::cerr << "error: --record: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const std::invalid_argument& e) {
     std::cerr << "error: " << args.scenario_path << ": " << e.what() << "\n";
     return kExitBadInput;
@@ -105,6 +150,9 @@ Command AddRunCommand(CLI::App& app) {
   cmd->add_option("--video", args->options.video_path,
                   "write an MP4: third-person view | wrist RGB with candidates and the tracked grasp | wrist depth | "
                   "score, region scale and speed over time");
+  cmd->add_option("--record", args->options.record_dir,
+                  "write the frames the tracker steps on, its seeds and the joint states as a recording (TUM RGB-D "
+                  "layout, docs/hardware.md); a scenario with `backend: replay` replays it");
   cmd->add_option("--json", args->options.json_path,
                   "write the summary: outcome, times, loop-rate statistics, per-iteration traces");
   args->seed_opt = cmd->add_option("--seed", args->seed,

@@ -24,6 +24,7 @@
 #include "core/vfas_tracker.h"
 #include "humansim/human_hand.h"
 #include "humansim/participant.h"
+#include "hw/tum_recording.h"
 #include "planner/collision_world.h"
 #include "planner/goal_wrapper.h"
 #include "planner/kinematics.h"
@@ -464,6 +465,12 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   twin::SceneRenderer renderer(world, scenario.render);
   twin::SimWristCamera wrist(renderer, world, robot, scenario.wrist_camera, seed);
   spdlog::info("rendering with {}", renderer.description());
+  std::optional<hw::RecordingWriter> recorder;
+  hw::RecordingWriterConfig recorder_config;
+  if (!options.record_dir.empty()) {
+    recorder_config.source = scenario.name;
+    recorder.emplace(options.record_dir, wrist.intrinsics(), recorder_config);
+  }
 
   // (tracker, evaluator, state machine, predictor)
   std::unique_ptr<core::GraspEvaluator> evaluator = MakeEvaluator(scenario.tracker);
@@ -666,6 +673,13 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         if (predicting && machine.phase() != GraspPhase::kHandoverInit) {
           T_base_seed.translation() += predictor.Velocity(t) * (t - last_apply_time_s);
         }
+        if (recorder) {
+          // the tracker steps on what the recording gives back, so that its replay is identical
+          recorder->WriteFrame(p.frame);
+          recorder->WriteTrackerSeed(p.frame.timestamp_s, T_base_seed);
+          p.frame = hw::QuantizeFrame(p.frame, recorder_config.depth_scale);
+          T_base_seed = hw::QuantizePose(T_base_seed);
+        }
         const Clock::time_point step_start = Clock::now();
         p.result = tracker.Step(p.frame, T_base_seed);
         const double wall_ms = MillisecondsSince(step_start);
@@ -691,6 +705,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
 
     // control tick: (goal) -> GoalWrapper -> joint targets
     if (step % control_every == 0) {
+      if (recorder) recorder->WriteJointState(robot.ReadState(), gripper.ReadState().width_m);
       if (started && StepsAtControlRate(machine.phase())) {
         command = machine.Step(t, core::GraspEstimate{}, tcp(), gripper.ReadState());
         after_machine_step(t);

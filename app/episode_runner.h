@@ -94,6 +94,12 @@ struct EpisodeOptions {
   /// human's script keeps the scenario's length).
   std::optional<double> duration_s;
   bool traces = true;  ///< per-iteration traces in the summary
+  /// A recording folder (hw/tum_recording.h, docs/hardware.md) for the frames the tracker
+  /// steps on (after the gripper self-filter), their tracker seeds (tracker_seeds.txt) and the
+  /// robot's joint states at the control rate; empty: none. The tracker is then fed the frames
+  /// and seeds as the recording gives them back (hw::QuantizeFrame, hw::QuantizePose), so that
+  /// a replay of the recording (`backend: replay`) steps on the same input.
+  std::string record_dir;
 };
 
 /// Runs one episode (see the file comment) and returns its summary, also written to

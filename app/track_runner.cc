@@ -102,7 +102,11 @@ nlohmann::json RunTrack(const TrackOptions& options) {
   const hw::RecordingReader reader(options.recording_dir, options.reader);
   std::unique_ptr<core::GraspEvaluator> evaluator = MakeTrackEvaluator(options);
   core::VfasTracker tracker(options.tracker, *evaluator);
-  hw::ReplaySource source(reader, hw::ReplayRate::kFast);
+  hw::ReplaySource source(reader, options.rate);
+  if (options.recorded_seeds && !reader.has_tracker_seeds()) {
+    throw hw::RecordingError((reader.dir() / hw::kTrackerSeedsFile).string() +
+                             ": no tracker seeds (a `vfas run --record` recording has them; else give a seed pose)");
+  }
 
   // the video runs at the recording's frame rate
   const std::vector<hw::RecordedFrame>& listed = reader.frames();
@@ -123,6 +127,14 @@ nlohmann::json RunTrack(const TrackOptions& options) {
   while (options.max_frames == 0 || stepped < options.max_frames) {
     const std::optional<core::RgbdFrame> frame = source.Next();
     if (!frame) break;
+    if (options.recorded_seeds) {
+      const std::optional<Eigen::Isometry3d> recorded = reader.TrackerSeedAt(frame->timestamp_s);
+      if (!recorded) {
+        throw hw::RecordingError((reader.dir() / hw::kTrackerSeedsFile).string() + ": no seed for the frame at " +
+                                 hw::FormatTimestamp(frame->timestamp_s) + " s");
+      }
+      T_seed = *recorded;
+    }
     // (frame, seed) -> the tracked grasp
     const core::VfasStepResult& r = tracker.Step(*frame, T_seed);
     frames.push_back(StepJson(stepped, r));
@@ -167,6 +179,9 @@ nlohmann::json RunTrack(const TrackOptions& options) {
                        {"camera_poses", stats.has_poses ? "per frame" : camera.T_base_camera ? "fixed" : "origin"}};
   summary["evaluator"] = options.evaluator == EvaluatorKind::kGeometric ? "geometric" : "learned";
   summary["follow"] = options.follow;
+  summary["recorded_seeds"] = options.recorded_seeds;
+  summary["rate"] = hw::ReplayRateName(options.rate);
+  if (options.rate == hw::ReplayRate::kRecorded) summary["frames_skipped"] = source.frames_skipped();
   summary["tracker_seed"] = options.tracker.seed;
   summary["seed_pose"] = PoseJson(options.T_base_seed);
   summary["frames_available"] = reader.num_frames();
@@ -186,6 +201,30 @@ nlohmann::json RunTrack(const TrackOptions& options) {
     if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
     out << summary.dump(2) << "\n";
     if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
+  }
+  return summary;
+}
+
+nlohmann::json RunReplayEpisode(const Scenario& scenario, const std::string& json_path) {
+  if (scenario.backend.kind != BackendKind::kReplay) {
+    throw std::invalid_argument("RunReplayEpisode: the scenario's backend is not replay");
+  }
+  TrackOptions options;
+  options.recording_dir = scenario.backend.replay.path;
+  options.evaluator = scenario.tracker.evaluator;
+  options.weights_path = scenario.tracker.weights_path;
+  options.tracker = scenario.tracker.config;
+  options.tracker.seed = DeriveSeed(scenario.seed, kTrackerSeedStream);  // as RunEpisode derives it
+  options.recorded_seeds = true;
+  options.rate = scenario.backend.replay.rate;
+  nlohmann::json summary = RunTrack(options);
+  summary["backend"] = "replay";
+  summary["scenario"] = scenario.name;
+  summary["seed"] = scenario.seed;
+  if (!json_path.empty()) {
+    std::ofstream out(json_path);
+    out << summary.dump(2) << "\n";
+    if (!out) throw std::runtime_error("cannot write JSON '" + json_path + "'");
   }
   return summary;
 }

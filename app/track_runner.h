@@ -15,6 +15,7 @@
 
 #include "app/scenario.h"
 #include "core/vfas_tracker.h"
+#include "hw/replay_backend.h"
 #include "hw/tum_recording.h"
 
 namespace vfas::app {
@@ -31,6 +32,13 @@ struct TrackOptions {
   core::VfasTrackerConfig tracker;  ///< defaults: FACTS.md §1
   /// Feed each valid goal back as the next seed; false: every frame around the first seed.
   bool follow = true;
+  /// Seed every frame with the one recorded with it (tracker_seeds.txt, which `vfas run
+  /// --record` writes): the closed loop's own seeds, so the output compares with the recorded
+  /// run's. T_base_seed and follow are then unused; a frame without a seed is an error.
+  bool recorded_seeds = false;
+  /// kFast: frames as fast as the tracker takes them; kRecorded: at the recording's rate (a
+  /// late tracker skips frames, as on a live camera).
+  hw::ReplayRate rate = hw::ReplayRate::kFast;
   hw::RecordingReaderConfig reader;
   int max_frames = 0;              ///< 0: all
   std::string video_path;          ///< MP4; empty: none
@@ -55,5 +63,13 @@ Eigen::Isometry3d ParseSeedPose(const std::string& text);
 /// recording that cannot be read, std::invalid_argument for bad options, std::runtime_error
 /// for an evaluator that cannot be loaded or output that cannot be written.
 nlohmann::json RunTrack(const TrackOptions& options);
+
+/// `vfas run` on a scenario with `backend: replay`: the scenario's tracker (its evaluator, its
+/// configuration and the seed a twin run of the scenario derives for it) on the recording
+/// `replay.path` at `replay.rate`, each frame seeded with its recorded seed. The recording is
+/// one `vfas run --record` wrote: under a fixed latency the output (RunTrack's summary, with
+/// "backend": "replay") equals the recorded run's traces. Commands are neither computed nor
+/// sent. Throws as RunTrack, and hw::RecordingError when the recording has no tracker seeds.
+nlohmann::json RunReplayEpisode(const Scenario& scenario, const std::string& json_path);
 
 }  // namespace vfas::app

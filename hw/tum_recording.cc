@@ -531,6 +531,10 @@ std::string FormatTimestamp(double t_s) {
   return buffer;
 }
 
+Eigen::Isometry3d QuantizePose(const Eigen::Isometry3d& T) {
+  return DecodePose(EncodePose(T));  // the 17-digit text of the recording reads back exactly
+}
+
 double QuantizeTimestamp(double t_s) { return std::strtod(FormatTimestamp(t_s).c_str(), nullptr); }
 
 cv::Mat DepthToUnits(const cv::Mat& depth_m, double depth_scale, std::int64_t* out_of_range) {
@@ -732,6 +736,30 @@ void RecordingWriter::WriteJointState(const core::JointState& state, std::option
   ++joint_states_;
 }
 
+void RecordingWriter::WriteTrackerSeed(double timestamp_s, const Eigen::Isometry3d& T_base_seed) {
+  if (!std::isfinite(timestamp_s)) throw std::invalid_argument("RecordingWriter: tracker seed timestamp is not finite");
+  const Eigen::Matrix3d R = T_base_seed.linear();
+  if (!T_base_seed.matrix().allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      R.determinant() < 0.0) {
+    throw std::invalid_argument("RecordingWriter: tracker seed is not a finite rigid pose");
+  }
+  const double t_s = QuantizeTimestamp(timestamp_s);
+  if (!seeds_.is_open()) {
+    seeds_ = OpenForWriting(dir_ / kTrackerSeedsFile);
+    WriteListHeader(seeds_, "tracker seeds T_base_seed (the seed given to VfasTracker::Step with the frame)",
+                    config_.source, "timestamp tx ty tz qx qy qz qw");
+  } else if (t_s <= last_seed_t_s_) {
+    throw std::invalid_argument("RecordingWriter: tracker seed timestamp " + FormatTimestamp(timestamp_s) +
+                                " does not increase over the last one's " + FormatTimestamp(last_seed_t_s_));
+  }
+  const TumPose p = EncodePose(T_base_seed);
+  seeds_ << FormatTimestamp(timestamp_s) << " " << Format17(p.t.x()) << " " << Format17(p.t.y()) << " "
+         << Format17(p.t.z()) << " " << Format17(p.q.x()) << " " << Format17(p.q.y()) << " " << Format17(p.q.z())
+         << " " << Format17(p.q.w()) << "\n";
+  CheckWritten(seeds_, dir_ / kTrackerSeedsFile);
+  last_seed_t_s_ = t_s;
+}
+
 // ---- reader ----
 
 void RecordingReaderConfig::Validate() const {
@@ -807,6 +835,9 @@ RecordingReader::RecordingReader(const fs::path& dir, const RecordingReaderConfi
   if (fs::exists(dir_ / kJointStatesFile, error)) {
     joint_states_ = ReadJointStates(dir_ / kJointStatesFile, &num_joints_);
   }
+  if (fs::exists(dir_ / kTrackerSeedsFile, error)) {
+    for (const PoseSample& sample : ReadPoses(dir_ / kTrackerSeedsFile)) tracker_seeds_.emplace_back(sample.t_s, sample.pose);
+  }
 
   bool distorted = false;
   for (double d : camera_.distortion) distorted = distorted || d != 0.0;
@@ -866,6 +897,14 @@ core::RgbdFrame RecordingReader::ReadFrame(int index) const {
   frame.T_base_camera = info.T_base_camera;
   frame.timestamp_s = info.timestamp_s;
   return frame;
+}
+
+std::optional<Eigen::Isometry3d> RecordingReader::TrackerSeedAt(double t_s) const {
+  const double t = QuantizeTimestamp(t_s);
+  const auto it = std::lower_bound(tracker_seeds_.begin(), tracker_seeds_.end(), t,
+                                   [](const std::pair<double, TumPose>& s, double x) { return s.first < x; });
+  if (it == tracker_seeds_.end() || it->first != t) return std::nullopt;
+  return DecodePose(it->second);
 }
 
 std::optional<RecordedJointState> RecordingReader::JointStateAt(double t_s) const {

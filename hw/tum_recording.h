@@ -53,6 +53,10 @@ inline constexpr char kRgbListFile[] = "rgb.txt";
 inline constexpr char kDepthListFile[] = "depth.txt";
 inline constexpr char kCameraPosesFile[] = "camera_poses.txt";
 inline constexpr char kJointStatesFile[] = "joint_states.csv";
+/// vfas's own addition (TUM trajectory format): the seed the tracker was given with each
+/// frame. A closed-loop run's seeds come from its state machine; a replay needs them to give
+/// the tracker the same input.
+inline constexpr char kTrackerSeedsFile[] = "tracker_seeds.txt";
 
 /// camera.yaml: the camera that took rgb/ and depth/ (depth registered to colour).
 struct RecordingCamera {
@@ -88,6 +92,9 @@ struct TumPose {
 TumPose EncodePose(const Eigen::Isometry3d& T);
 /// (t, q) -> T, q normalised first. @pre q.norm() > 0.
 Eigen::Isometry3d DecodePose(const TumPose& pose);
+
+/// T as a recording gives it back: DecodePose(EncodePose(T)) (its 17-digit text reads back exactly).
+Eigen::Isometry3d QuantizePose(const Eigen::Isometry3d& T);
 
 /// The timestamp as written in rgb.txt and the file names: six decimals.
 std::string FormatTimestamp(double t_s);
@@ -142,6 +149,12 @@ class RecordingWriter final {
   /// tau when not empty), non-finite values or a timestamp that does not increase.
   void WriteJointState(const core::JointState& state, std::optional<double> gripper_width_m = {});
 
+  /// Appends to tracker_seeds.txt the seed the tracker was given with the frame stamped
+  /// `timestamp_s` (a replay feeds the tracker QuantizePose of it). Throws
+  /// std::invalid_argument for a non-rigid or non-finite pose or a timestamp that does not
+  /// increase; RecordingError on I/O failure.
+  void WriteTrackerSeed(double timestamp_s, const Eigen::Isometry3d& T_base_seed);
+
   const std::filesystem::path& dir() const { return dir_; }
   int frames_written() const { return frames_; }
   int joint_states_written() const { return joint_states_; }
@@ -156,6 +169,8 @@ class RecordingWriter final {
   std::ofstream depth_list_;
   std::ofstream poses_;
   std::ofstream joints_;
+  std::ofstream seeds_;
+  double last_seed_t_s_ = 0.0;
   int num_joints_ = -1;  // fixed by the first joint state
   bool has_qd_ = false;
   bool has_tau_ = false;
@@ -236,6 +251,12 @@ class RecordingReader final {
   /// when both rows have one, else taken from the nearer row that has one.
   std::optional<RecordedJointState> JointStateAt(double t_s) const;
 
+  /// Whether the recording has tracker_seeds.txt (a closed-loop `vfas run --record`).
+  bool has_tracker_seeds() const { return !tracker_seeds_.empty(); }
+  /// The tracker seed recorded with the frame stamped `t_s` (the same microsecond), nullopt
+  /// when there is none.
+  std::optional<Eigen::Isometry3d> TrackerSeedAt(double t_s) const;
+
  private:
   std::filesystem::path dir_;
   RecordingReaderConfig config_;
@@ -243,6 +264,7 @@ class RecordingReader final {
   std::vector<RecordedFrame> frames_;
   RecordingStats stats_;
   std::vector<RecordedJointState> joint_states_;
+  std::vector<std::pair<double, TumPose>> tracker_seeds_;  // by timestamp
   int num_joints_ = 0;
   cv::Mat undistort_map_x_;  // empty without distortion
   cv::Mat undistort_map_y_;

@@ -309,6 +309,44 @@ TEST(TumRecordingTest, WriterRefusesMisuse) {
   EXPECT_THROW(RecordingWriter(dir.path() / "bad", SmallCamera(), bad), std::invalid_argument);
 }
 
+TEST(TumRecordingTest, TrackerSeedsRoundTripToTheQuantisedPose) {
+  const ScratchDir dir("seeds");
+  const fs::path rec = dir.path() / "rec";
+  std::vector<Eigen::Isometry3d> seeds;
+  {
+    RecordingWriter writer(rec, SmallCamera(), {});
+    for (int i = 0; i < 3; ++i) {
+      const double t = 0.1 + i / 30.0;
+      writer.WriteFrame(RandomFrame(SmallCamera(), t, 20 + i));
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = Eigen::AngleAxisd(0.3 + 0.1 * i, Eigen::Vector3d(1.0, 2.0, -0.5).normalized()).toRotationMatrix();
+      T.translation() = Eigen::Vector3d(0.5 + 0.01 * i, -0.02, 0.3);
+      writer.WriteTrackerSeed(t, T);
+      seeds.push_back(T);
+    }
+    // misuse: time going back, a sheared pose, NaN
+    EXPECT_THROW(writer.WriteTrackerSeed(0.1, seeds[0]), std::invalid_argument);
+    Eigen::Isometry3d sheared = seeds[0];
+    sheared.linear()(0, 1) += 0.1;
+    EXPECT_THROW(writer.WriteTrackerSeed(1.0, sheared), std::invalid_argument);
+    Eigen::Isometry3d nan = seeds[0];
+    nan.translation().x() = std::nan("");
+    EXPECT_THROW(writer.WriteTrackerSeed(1.0, nan), std::invalid_argument);
+  }
+  const RecordingReader reader(rec);
+  ASSERT_TRUE(reader.has_tracker_seeds());
+  for (int i = 0; i < reader.num_frames(); ++i) {
+    const std::optional<Eigen::Isometry3d> seed = reader.TrackerSeedAt(reader.frames()[i].timestamp_s);
+    ASSERT_TRUE(seed.has_value()) << i;
+    EXPECT_TRUE(seed->matrix() == QuantizePose(seeds[i]).matrix()) << i;  // bit for bit
+    EXPECT_LT((seed->matrix() - seeds[i].matrix()).cwiseAbs().maxCoeff(), 1e-15) << i;
+  }
+  EXPECT_FALSE(reader.TrackerSeedAt(0.5).has_value());
+  // a malformed line names the file and the line
+  WriteText(rec / "tracker_seeds.txt", "0.1 1 2 3\n");
+  EXPECT_NE(ErrorOf([&] { RecordingReader bad(rec); }).find("tracker_seeds.txt:1:"), std::string::npos);
+}
+
 TEST(TumRecordingTest, DepthBeyondSixteenBitsIsNoDataAndCounted) {
   cv::Mat depth(2, 2, CV_32FC1);
   depth.at<float>(0, 0) = 0.25f;
