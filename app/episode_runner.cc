@@ -490,6 +490,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   planner::GoalWrapper wrapper(collision, WrapperConfig(scenario, latency));
   planner::CollisionWorldConfig near_config = MakeCollisionWorldConfig(scenario);
   near_config.human_margin_m = std::min(near_config.human_margin_m, grasp.final_human_margin_m);
+  near_config.margin_m = std::min(near_config.margin_m, grasp.final_scene_margin_m);
   planner::CollisionWorld collision_near(kinematics, near_config);
   PlannerScene planner_scene_near(scenario, scene, &collision_near, false);
   planner::GoalWrapperConfig near_wrapper_config = WrapperConfig(scenario, latency);

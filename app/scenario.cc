@@ -571,7 +571,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   std::optional<YamlMap> map;
   if (value) {
     map.emplace(*value, std::vector<std::string_view>{
-                            "mode", "settle_s", "final_human_margin_m", "handover_seed_distance_m",
+                            "mode", "settle_s", "final_human_margin_m", "final_scene_margin_m", "handover_seed_distance_m",
                             "handover_init_min_score", "servo_start_min_score", "track_min_score",
                             "lost_track_timeout_s", "max_reacquisitions", "pregrasp_offset_m",
                             "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
@@ -610,6 +610,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   const Interval score = Interval::Closed(-10.0, 1.0);
   number("settle_s", &spec.settle_s, Interval::Closed(0.0, 60.0));
   number("final_human_margin_m", &spec.final_human_margin_m, Interval::Closed(0.0, 0.5));
+  number("final_scene_margin_m", &spec.final_scene_margin_m, Interval::Closed(0.0, 0.5));
   number("handover_seed_distance_m", &c.handover_seed_distance_m, Interval::OpenClosed(0.0, 1.0));
   number("handover_init_min_score", &c.handover_init_min_score, score);
   number("servo_start_min_score", &c.servo_start_min_score, score);

@@ -159,6 +159,9 @@ struct GraspSpec {
   /// before): in a handover the fingers must reach an object the human's fingers hold; the
   /// planner's finger envelope already keeps about a centimetre from the real fingers, m.
   double final_human_margin_m = 0.0;
+  /// The planner's margin to the scene (table, obstacles, the other objects) from the final
+  /// approach on (planner.margin_m before): in clutter the arm reaches between neighbours, m.
+  double final_scene_margin_m = 0.005;
 };
 
 /// `seed_proposal:`: the external scene camera, its calibration error and the global grasp

@@ -11,6 +11,6 @@ function(vfas_bench area)
 endfunction()
 
 vfas_bench(twin vfas_app)
-vfas_bench(core vfas_core)
+vfas_bench(core vfas_core vfas_core_learned)
 vfas_bench(evaluator vfas_core_learned vfas_torch)
 vfas_bench(planner vfas_app)

@@ -1,8 +1,10 @@
 // Benchmarks of the VFAS tracker (core/): one full Step at the nominal size (17 candidates ×
-// k = 3 noisy copies × 1000 points) with the geometric evaluator, and each of its stages, on
+// k = 3 noisy copies × 1000 points) with the geometric and with the shipped learned evaluator
+// (wall time: the learned one runs on both cores), and each of its stages, on
 // the tests' synthetic tabletop scene (a 4 × 5 × 6 cm box on a table, seen by the wrist camera
 // from the pre-grasp). Stage counters are milliseconds per Step.
 
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -12,6 +14,7 @@
 #include "core/grasp_crop.h"
 #include "core/grasp_sampler.h"
 #include "core/grasp_scoring.h"
+#include "core/learned/learned_evaluator.h"
 #include "core/one_euro_filter.h"
 #include "core/vfas_tracker.h"
 #include "tests/core/synthetic_scene.h"
@@ -42,7 +45,7 @@ struct Fixture {
   }
 };
 
-void StepBenchmark(benchmark::State& state, bool motion_compensation, double scale = 1.0) {
+void StepBenchmark(benchmark::State& state, bool motion_compensation, double scale = 1.0, bool learned = false) {
   const Fixture f;
   // a second frame with the box 4 mm further (8 cm/s at 20 Hz), so that the motion field has
   // motion to measure: the steps alternate between the two
@@ -50,7 +53,10 @@ void StepBenchmark(benchmark::State& state, bool motion_compensation, double sca
   moved.box.T_base_box.translation().y() += 0.004;
   const RgbdFrame frame_b =
       moved.Render(TabletopScene::CameraAtPreGrasp(f.scene.T_base_best), 0.0, 0.0005);
-  GeometricEvaluator evaluator;
+  GeometricEvaluator geometric;
+  std::unique_ptr<GraspEvaluator> network;
+  if (learned) network = std::make_unique<learned::LearnedEvaluator>(learned::DefaultEvaluatorWeightsPath());
+  GraspEvaluator& evaluator = learned ? *network : static_cast<GraspEvaluator&>(geometric);
   VfasTrackerConfig config;
   config.motion_compensation = motion_compensation;
   config.adaptive_sampling = false;  // keep the region (and N) fixed at `scale`
@@ -98,6 +104,16 @@ void BM_TrackerStep_Largest49x3x1000_Geometric(benchmark::State& state) {
   StepBenchmark(state, false, 3.0);
 }
 BENCHMARK(BM_TrackerStep_Largest49x3x1000_Geometric)->Unit(benchmark::kMillisecond);
+
+void BM_TrackerStep_Nominal17x3x1000_Learned_MotionField(benchmark::State& state) {
+  StepBenchmark(state, true, 1.0, true);
+}
+BENCHMARK(BM_TrackerStep_Nominal17x3x1000_Learned_MotionField)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_TrackerStep_Largest49x3x1000_Learned_MotionField(benchmark::State& state) {
+  StepBenchmark(state, true, 3.0, true);
+}
+BENCHMARK(BM_TrackerStep_Largest49x3x1000_Learned_MotionField)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_BackProjectInBounds_Nominal17(benchmark::State& state) {
   const Fixture f;

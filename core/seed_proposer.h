@@ -66,7 +66,7 @@ struct SeedProposerConfig {
   /// Scene points read around the target for the crops (pixel stride grows to stay within).
   int max_scene_points = 30000;
   int batch_crops = 128;                 ///< crops per evaluator call
-  int max_feasibility_checks = 24;       ///< best-Q candidates given to the feasibility callback
+  int max_feasibility_checks = 128;      ///< best-Q candidates given to the feasibility callback
   double feasibility_weight = 0.5;       ///< w, in [0, 1]
   GraspCropConfig crop;                  ///< the evaluator's crops (FACTS.md §1 defaults)
   PandaHandGeometry hand;                ///< the open hand (antipodal test, gripper points)
