@@ -238,12 +238,14 @@ void ReplanBenchmark(benchmark::State& state, const std::string& name, double hu
   planner::ReplannerConfig config = app::MakeGoalWrapperConfig(p.scenario).replanner;
   planner::Replanner replanner(*p.world, config);
   std::vector<double> times;
-  int failures = 0, searched = 0;
+  int failures = 0, searched = 0, no_ik = 0, no_path = 0;
   std::size_t i = 0;
   for (auto _ : state) {
     const planner::PlanResult r = replanner.PlanToPose(p.starts[i], p.goals[i], p.contacts[i]);
     times.push_back(r.total_time_s);
     failures += r.status != planner::PlanStatus::kSolved;
+    no_ik += r.status == planner::PlanStatus::kNoIkSolution;
+    no_path += r.status == planner::PlanStatus::kNoPath;
     searched += !r.direct;
     i = (i + 1) % p.goals.size();
   }
@@ -252,6 +254,8 @@ void ReplanBenchmark(benchmark::State& state, const std::string& name, double hu
   state.counters["p95_ms"] = 1e3 * times[std::min(times.size() - 1, times.size() * 95 / 100)];
   state.counters["max_ms"] = 1e3 * times.back();
   state.counters["failures"] = failures;
+  state.counters["no_ik"] = no_ik;
+  state.counters["no_path"] = no_path;
   state.counters["searched_share"] = static_cast<double>(searched) / static_cast<double>(times.size());
   state.counters["problems"] = static_cast<double>(p.goals.size());
 }

@@ -124,6 +124,7 @@ void ReplannerConfig::Validate() const {
   if (shortcut_rounds < 0) bad << " shortcut_rounds " << shortcut_rounds << " (>= 0);";
   if (!(std::isfinite(range_rad) && range_rad >= 0.0)) bad << " range_rad " << range_rad << " (>= 0);";
   if (goal_backoffs_m.empty() || goal_backoffs_m.front() != 0.0) bad << " goal_backoffs_m must start with 0;";
+  if (ik_retry_random_seeds < 0) bad << " ik_retry_random_seeds " << ik_retry_random_seeds << " (>= 0);";
   for (double b : goal_backoffs_m) {
     if (!(std::isfinite(b) && b >= 0.0)) bad << " goal_backoffs_m entry " << b << " (>= 0);";
   }
@@ -200,6 +201,13 @@ PlanResult Replanner::PlanToPose(const Eigen::VectorXd& q_start, const Eigen::Is
     ik.seed = config_.ik.seed + solve_count_;
     const auto free = [&](const Eigen::VectorXd& q) { return world_.IsValid(q, contact); };
     for (IkSolution& s : kinematics.SolveIk(T, seeds, ik, free)) goals.push_back(std::move(s.q));
+    if (goals.empty() && backoff == 0.0 && config_.ik_retry_random_seeds > 0 && SecondsSince(start) < config_.max_time_s) {
+      // a hard goal: more random seeds before giving up on the pose itself
+      IkOptions retry = ik;
+      retry.num_random_seeds = config_.ik_retry_random_seeds;
+      retry.seed = ik.seed ^ 0x9e3779b97f4a7c15ULL;
+      for (IkSolution& s : kinematics.SolveIk(T, seeds, retry, free)) goals.push_back(std::move(s.q));
+    }
     if (!goals.empty()) {
       result.goal_backoff_m = backoff;
       break;

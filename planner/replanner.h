@@ -43,6 +43,9 @@ struct ReplannerConfig {
   /// IK goals: options of Kinematics::SolveIk (the current configuration is the first seed;
   /// only collision-free solutions count).
   IkOptions ik = {.num_random_seeds = 16, .max_iterations = 40, .max_solutions = 3};
+  /// When the goal itself (back-off 0) has no collision-free solution from ik's seeds, this many
+  /// further random seeds are tried before backing off (hard goals: a shelf, a tight pose), >= 0.
+  int ik_retry_random_seeds = 48;
   /// When no IK solution of the goal is collision-free, goals backed off this far along the
   /// goal's −z (the approach axis) are tried in turn, m; the first must be 0.
   std::vector<double> goal_backoffs_m = {0.0, 0.02, 0.05, 0.10};

@@ -201,12 +201,14 @@ TEST_F(ReplannerTest, RejectsBadInput) {
   ReplannerConfig bad;
   bad.max_time_s = 0.0;
   bad.goal_backoffs_m = {0.05};
+  bad.ik_retry_random_seeds = -1;
   try {
     Replanner r(world, bad);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("max_time_s"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("goal_backoffs_m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("ik_retry_random_seeds"), std::string::npos) << e.what();
   }
 }
 
