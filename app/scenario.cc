@@ -576,7 +576,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "lost_track_timeout_s", "max_reacquisitions", "pregrasp_offset_m",
                             "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
                             "reached_iterations", "final_tolerance_m", "final_tolerance_deg",
-                            "final_approach_timeout_s", "close_timeout_s", "grasp_speed_mps",
+                            "final_approach_timeout_s", "close_timeout_s", "drop_confirm_s", "grasp_speed_mps",
                             "grasp_force_n", "max_empty_grasp_retries", "lift_height_m",
                             "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
                             "grasp_deadline_s", "servo_speed_mps", "approach_speed_mps",
@@ -626,6 +626,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   degrees("final_tolerance_deg", &c.final_tolerance_rad);
   number("final_approach_timeout_s", &c.final_approach_timeout_s, budget);
   number("close_timeout_s", &c.close_timeout_s, budget);
+  number("drop_confirm_s", &c.drop_confirm_s, Interval::Closed(0.0, 10.0));
   number("grasp_speed_mps", &c.grasp_speed_mps, Interval::OpenClosed(0.0, 0.2));
   number("grasp_force_n", &c.grasp_force_n, Interval::OpenClosed(0.0, 70.0));
   count("max_empty_grasp_retries", &c.max_empty_grasp_retries, 0);

@@ -123,6 +123,7 @@ void GraspStateMachineConfig::Validate() const {
   positive("grasp_speed_mps", grasp_speed_mps);
   positive("grasp_force_n", grasp_force_n);
   budget("close_timeout_s", close_timeout_s);
+  check(std::isfinite(drop_confirm_s) && drop_confirm_s >= 0.0, "drop_confirm_s", drop_confirm_s, ">= 0");
   check(std::isfinite(empty_grasp_max_width_m) && empty_grasp_max_width_m >= 0.0 &&
             empty_grasp_max_width_m < gripper_open_width_m,
         "empty_grasp_max_width_m", empty_grasp_max_width_m, ">= 0 and < gripper_open_width_m");
@@ -269,7 +270,12 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
       StepClosing(time_s, T_base_tcp, gripper_state);
       break;
     case GraspPhase::kLifting:
-      if (!gripper_state.is_grasped) {
+      if (gripper_state.is_grasped) {
+        not_grasped_since_s_.reset();
+      } else if (!not_grasped_since_s_) {
+        not_grasped_since_s_ = time_s;
+      }
+      if (not_grasped_since_s_ && time_s - *not_grasped_since_s_ >= config_.drop_confirm_s) {
         Finish(GraspOutcome::kDropped, time_s);
       } else if (IsWithin(T_base_tcp, T_base_goal_, config_.reached_tolerance_m,
                           config_.reached_tolerance_rad)) {
@@ -346,6 +352,7 @@ void GraspStateMachine::StepClosing(double time_s, const Eigen::Isometry3d& T_ba
 
 void GraspStateMachine::EnterPhase(GraspPhase phase, double time_s) {
   phase_ = phase;
+  not_grasped_since_s_.reset();
   phase_start_time_s_ = time_s;
 }
 

@@ -11,6 +11,7 @@
 
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string_view>
 
 #include <Eigen/Geometry>
@@ -98,6 +99,11 @@ struct GraspStateMachineConfig {
   /// Stopped, not grasped and no wider than this: the close found nothing ("width ≈ 0").
   double empty_grasp_max_width_m = 0.005;
   int max_empty_grasp_retries = 2;  ///< empty closes that are retried (open, back off, re-track)
+
+  /// While lifting, the gripper must stop reporting grasped for this long before the object
+  /// counts as dropped: a grasp flag that blinks for a tick (fingers jolted by the arm's
+  /// acceleration) is no drop, s (0: the first tick without it).
+  double drop_confirm_s = 0.2;
 
   // lift
   LiftMode lift_mode = LiftMode::kRaise;
@@ -241,6 +247,7 @@ class GraspStateMachine final {
   double tracking_start_time_s_ = 0.0;  // meaningful once tracking has started
   double phase_start_time_s_ = 0.0;
   double last_tracked_time_s_ = 0.0;
+  std::optional<double> not_grasped_since_s_;  // kLifting: since when the gripper has not reported grasped
   int reached_count_ = 0;
   int num_reacquisitions_ = 0;
   int num_empty_grasps_ = 0;

@@ -594,7 +594,14 @@ TEST(GraspStateMachineTest, LiftRaisesInBaseFrameAndDetectsADrop) {
       T_base_tcp_at_grasp.translation() + Vector3d(0.0, 0.0, 0.15), 1e-12));
   EXPECT_TRUE(c.T_base_goal.linear().isApprox(T_base_tcp_at_grasp.linear(), 1e-12));
   EXPECT_EQ(h.Tick(NoEstimate(), false).phase, GraspPhase::kLifting);
+  // the grasp flag blinking for a tick (50 ms < drop_confirm_s = 0.2 s) is no drop
   h.gripper_state = OpenGripper();
+  EXPECT_EQ(h.Tick(NoEstimate(), false).phase, GraspPhase::kLifting);
+  h.gripper_state = HoldingGripper();
+  EXPECT_EQ(h.Tick(NoEstimate(), false).phase, GraspPhase::kLifting);
+  // not grasped for 0.2 s is: ticks at +0, +0.05, ..., the drop at +0.2
+  h.gripper_state = OpenGripper();
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(h.Tick(NoEstimate(), false).phase, GraspPhase::kLifting) << i;
   EXPECT_EQ(h.Tick(NoEstimate(), false).outcome, GraspOutcome::kDropped);
 }
 
