@@ -2,6 +2,7 @@
 // episode a child process of the vfas binary (VFAS_CLI).
 
 #include "app/campaign_runner.h"
+#include "tests/app/vfas_cli.h"
 
 #include <array>
 #include <cstdio>
@@ -61,21 +62,8 @@ report:
     - {closing_width_m: 0.08, object: can, success_rate: 0.25}
 )";
 
-struct CliResult {
-  int exit_code = -1;
-  std::string output;
-};
-
-CliResult RunVfas(const std::string& args) {
-  CliResult r;
-  FILE* pipe = popen((std::string(VFAS_CLI) + " " + args + " 2>&1").c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using vfas::test::CliResult;
+using vfas::test::RunVfas;
 
 std::string ReadText(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);

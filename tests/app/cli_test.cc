@@ -10,24 +10,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/app/vfas_cli.h"
+
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result RunVfas(const std::string& args) {
-  const std::string command = std::string(VFAS_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using vfas::test::CliResult;
+using vfas::test::RunVfas;
+using Result = CliResult;
 
 std::string WriteScenario(const std::string& name, const std::string& text) {
   const auto path = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()) + ".yaml");

@@ -19,6 +19,7 @@
 #include <gtest/gtest.h>
 
 #include "core/grasp_dataset.h"
+#include "tests/app/vfas_cli.h"
 
 namespace vfas::app {
 namespace {
@@ -49,21 +50,8 @@ GraspDatasetConfig Tiny() {
   return c;
 }
 
-struct CliResult {
-  int exit_code = -1;
-  std::string output;
-};
-
-CliResult RunVfas(const std::string& args) {
-  CliResult r;
-  FILE* pipe = popen((std::string(VFAS_CLI) + " " + args + " 2>&1").c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using vfas::test::CliResult;
+using vfas::test::RunVfas;
 
 TEST(DatasetBuilderTest, TinyDatasetReadsBackWithTheSummarysCounts) {
   GraspDatasetConfig config = Tiny();

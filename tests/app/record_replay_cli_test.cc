@@ -14,26 +14,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/app/vfas_cli.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result RunVfas(const std::string& args) {
-  const std::string command = std::string(VFAS_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using vfas::test::CliResult;
+using vfas::test::RunVfas;
+using Result = CliResult;
 
 nlohmann::json ReadJson(const fs::path& path) {
   std::ifstream in(path);
@@ -68,12 +57,14 @@ TEST_F(RecordReplayCliTest, TheReplayOfARecordedHandoverGivesTheRunsTrackerOutpu
   const nlohmann::json run = ReadJson(dir_ / "live.json");
   ASSERT_EQ(run["outcome"], "success") << live.output;
 
+  // every frame, as fast as the tracker takes them (at the recorded rate a loaded machine drops frames)
   const Result replay = RunVfas("run " + kDemo + " --set backend=replay --set replay.path=" + rec.string() +
-                                " --json " + (dir_ / "replay.json").string());
+                                " --set replay.rate=fast --json " + (dir_ / "replay.json").string());
   ASSERT_EQ(replay.exit_code, 0) << replay.output;
   EXPECT_TRUE(Contains(replay.output, "replay of")) << replay.output;
   const nlohmann::json again = ReadJson(dir_ / "replay.json");
   EXPECT_EQ(again["backend"], "replay");
+  EXPECT_EQ(again["rate"], "fast");
   EXPECT_EQ(again["evaluator"], run["evaluator"]);
 
   // every iteration the run applied was stepped on a recorded frame (the last may still have

@@ -10,24 +10,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/app/vfas_cli.h"
+
 namespace {
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result RunVfas(const std::string& args) {
-  const std::string command = std::string(VFAS_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using vfas::test::CliResult;
+using vfas::test::RunVfas;
+using Result = CliResult;
 
 const std::string kDemo = std::string(VFAS_SOURCE_DIR) + "/scenarios/demo_handover.yaml";
 
@@ -37,7 +26,7 @@ TEST(RunCliTest, HelpListsTheOptions) {
   EXPECT_NE(top.output.find("run"), std::string::npos) << top.output;
   const Result help = RunVfas("run --help");
   EXPECT_EQ(help.exit_code, 0) << help.output;
-  for (const char* option : {"--video", "--json", "--seed", "--latency", "--method", "--set", "fixed:50ms"}) {
+  for (const char* option : {"--video", "--json", "--seed", "--latency", "--method", "--record", "--set", "fixed:50ms"}) {
     EXPECT_NE(help.output.find(option), std::string::npos) << option << "\n" << help.output;
   }
 }

@@ -18,6 +18,7 @@
 #include "hw/live_backend.h"
 #include "hw/tum_recording.h"
 #include "tests/core/synthetic_scene.h"
+#include "tests/app/vfas_cli.h"
 
 namespace vfas::app {
 namespace {
@@ -26,22 +27,9 @@ namespace fs = std::filesystem;
 using core::synthetic::Pose;
 using core::synthetic::TabletopScene;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-Result RunVfas(const std::string& args) {
-  const std::string command = std::string(VFAS_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using vfas::test::CliResult;
+using vfas::test::RunVfas;
+using Result = CliResult;
 
 std::string PoseText(const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.linear());
