@@ -395,6 +395,13 @@ void WriteListHeader(std::ostream& out, const char* what, const std::string& sou
   out << "# " << what << "\n# file: '" << (source.empty() ? "vfas" : source) << "'\n# " << columns << "\n";
 }
 
+// A TUM trajectory line: "timestamp tx ty tz qx qy qz qw" (17 significant digits).
+void WritePoseLine(std::ostream& out, const std::string& stamp, const Eigen::Isometry3d& T) {
+  const TumPose p = EncodePose(T);
+  out << stamp << " " << Format17(p.t.x()) << " " << Format17(p.t.y()) << " " << Format17(p.t.z()) << " "
+      << Format17(p.q.x()) << " " << Format17(p.q.y()) << " " << Format17(p.q.z()) << " " << Format17(p.q.w()) << "\n";
+}
+
 }  // namespace
 
 // ---- camera ----
@@ -584,7 +591,7 @@ core::RgbdFrame QuantizeFrame(const core::RgbdFrame& frame, double depth_scale) 
   q.color = frame.color.clone();
   q.depth = DepthFromUnits(DepthToUnits(frame.depth, depth_scale), depth_scale);
   q.intrinsics = frame.intrinsics;
-  q.T_base_camera = DecodePose(EncodePose(frame.T_base_camera));
+  q.T_base_camera = QuantizePose(frame.T_base_camera);
   q.timestamp_s = QuantizeTimestamp(frame.timestamp_s);
   return q;
 }
@@ -682,10 +689,7 @@ void RecordingWriter::WriteFrame(const core::RgbdFrame& frame) {
   CheckWritten(rgb_list_, dir_ / kRgbListFile);
   CheckWritten(depth_list_, dir_ / kDepthListFile);
   if (!config_.fixed_T_base_camera) {
-    const TumPose p = EncodePose(frame.T_base_camera);
-    poses_ << stamp << " " << Format17(p.t.x()) << " " << Format17(p.t.y()) << " " << Format17(p.t.z()) << " "
-           << Format17(p.q.x()) << " " << Format17(p.q.y()) << " " << Format17(p.q.z()) << " " << Format17(p.q.w())
-           << "\n";
+    WritePoseLine(poses_, stamp, frame.T_base_camera);
     CheckWritten(poses_, dir_ / kCameraPosesFile);
   }
   if (joints_.is_open()) CheckWritten(joints_, dir_ / kJointStatesFile);
@@ -752,10 +756,7 @@ void RecordingWriter::WriteTrackerSeed(double timestamp_s, const Eigen::Isometry
     throw std::invalid_argument("RecordingWriter: tracker seed timestamp " + FormatTimestamp(timestamp_s) +
                                 " does not increase over the last one's " + FormatTimestamp(last_seed_t_s_));
   }
-  const TumPose p = EncodePose(T_base_seed);
-  seeds_ << FormatTimestamp(timestamp_s) << " " << Format17(p.t.x()) << " " << Format17(p.t.y()) << " "
-         << Format17(p.t.z()) << " " << Format17(p.q.x()) << " " << Format17(p.q.y()) << " " << Format17(p.q.z())
-         << " " << Format17(p.q.w()) << "\n";
+  WritePoseLine(seeds_, FormatTimestamp(timestamp_s), T_base_seed);
   CheckWritten(seeds_, dir_ / kTrackerSeedsFile);
   last_seed_t_s_ = t_s;
 }
