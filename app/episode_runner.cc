@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <numbers>
 #include <numeric>
@@ -16,6 +15,7 @@
 #include "app/episode_video.h"
 #include "app/plan_runner.h"
 #include "app/seed_proposal.h"
+#include "app/summary_json.h"
 #include "core/grasp_crop.h"
 #include "core/geometric_evaluator.h"
 #include "core/grasp_predictor.h"
@@ -111,6 +111,26 @@ nlohmann::json JudgeJson(const humansim::JudgeResult& r) {
   return j;
 }
 
+std::unique_ptr<core::GraspEvaluator> MakeGraspEvaluator(EvaluatorKind kind, const std::string& weights_path) {
+  switch (kind) {
+    case EvaluatorKind::kGeometric: return std::make_unique<core::GeometricEvaluator>();
+    case EvaluatorKind::kLearned:
+      return std::make_unique<core::learned::LearnedEvaluator>(
+          weights_path.empty() ? core::learned::DefaultEvaluatorWeightsPath() : std::filesystem::path(weights_path));
+  }
+  throw std::logic_error("MakeGraspEvaluator: unknown evaluator kind");
+}
+
+const char* EvaluatorName(EvaluatorKind kind) {
+  return kind == EvaluatorKind::kGeometric ? "geometric" : "learned";
+}
+
+core::VfasTrackerConfig EpisodeTrackerConfig(const Scenario& scenario, std::uint64_t seed) {
+  core::VfasTrackerConfig config = scenario.tracker.config;
+  config.seed = DeriveSeed(seed, kTrackerSeedStream);
+  return config;
+}
+
 // ---------------------------------------------------------------------------------------------
 // RunEpisode
 
@@ -138,20 +158,6 @@ nlohmann::json Stats(std::vector<double> values) {
   const double mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
   return {{"mean", mean}, {"p50", quantile(0.5)}, {"p95", quantile(0.95)}, {"max", values.back()},
           {"count", values.size()}};
-}
-
-std::unique_ptr<core::GraspEvaluator> MakeEvaluator(const TrackerSpec& spec) {
-  switch (spec.evaluator) {
-    case EvaluatorKind::kGeometric: return std::make_unique<core::GeometricEvaluator>();
-    case EvaluatorKind::kLearned:
-      return std::make_unique<core::learned::LearnedEvaluator>(
-          spec.weights_path.empty() ? core::learned::DefaultEvaluatorWeightsPath() : std::filesystem::path(spec.weights_path));
-  }
-  throw std::logic_error("MakeEvaluator: unknown evaluator kind");
-}
-
-const char* EvaluatorName(EvaluatorKind kind) {
-  return kind == EvaluatorKind::kGeometric ? "geometric" : "learned";
 }
 
 const char* PredictorName(PredictorKind kind) {
@@ -473,10 +479,9 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   }
 
   // (tracker, evaluator, state machine, predictor)
-  std::unique_ptr<core::GraspEvaluator> evaluator = MakeEvaluator(scenario.tracker);
-  core::VfasTrackerConfig tracker_config = scenario.tracker.config;
-  tracker_config.seed = DeriveSeed(seed, kTrackerSeedStream);
-  core::VfasTracker tracker(tracker_config, *evaluator);
+  std::unique_ptr<core::GraspEvaluator> evaluator =
+      MakeGraspEvaluator(scenario.tracker.evaluator, scenario.tracker.weights_path);
+  core::VfasTracker tracker(EpisodeTrackerConfig(scenario, seed), *evaluator);
   core::GraspStateMachine machine(grasp.config, &robot.gripper());
   core::GraspPredictor predictor(PredictorConfig(scenario.tracker));
   const bool predicting = scenario.tracker.predictor != PredictorKind::kNone;
@@ -520,6 +525,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   const std::int64_t end_step = std::llround(duration_s / dt);
   // the first frame due at or after t
   const auto frame_index_at = [&](double t) { return static_cast<std::int64_t>(std::ceil(t / frame_period_s - 1e-9)); };
+  // the latest frame due at t (the camera streams; a busy tracker drops what came meanwhile)
+  const auto latest_frame_index = [&](double t) { return static_cast<std::int64_t>(std::floor(t / frame_period_s + 1e-9)); };
 
   // episode state
   bool started = false;
@@ -662,8 +669,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       // (frame due, tracker free) -> Step around the seed; the result applies after the latency
       if (!pending && machine.phase() != GraspPhase::kDone &&
           t + 1e-9 >= static_cast<double>(next_frame_index) * frame_period_s) {
-        // the latest frame due (the camera streams; a busy tracker drops what came meanwhile)
-        const auto index = static_cast<std::int64_t>(std::floor(t / frame_period_s + 1e-9));
+        const std::int64_t index = latest_frame_index(t);
         frames_skipped += std::max<std::int64_t>(0, index - next_frame_index);
         next_frame_index = index + 1;
         PendingResult p;
@@ -693,7 +699,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     } else if (started && method == EpisodeMethod::kOpenLoop && !StepsAtControlRate(machine.phase()) &&
                t + 1e-9 >= static_cast<double>(next_frame_index) * frame_period_s) {
       // the seed, blind, at the camera's rate
-      next_frame_index = static_cast<std::int64_t>(std::floor(t / frame_period_s + 1e-9)) + 1;
+      next_frame_index = latest_frame_index(t) + 1;
       core::GraspEstimate estimate;
       estimate.valid = true;
       estimate.T_base_grasp = proposal->T_base_seed;
@@ -827,8 +833,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   summary["latency"] = latency.ToString();
   summary["evaluator"] = EvaluatorName(scenario.tracker.evaluator);
   summary["predictor"] = PredictorName(scenario.tracker.predictor);
-  summary["adaptive_sampling"] = tracker_config.adaptive_sampling;
-  summary["motion_compensation"] = tracker_config.motion_compensation;
+  summary["adaptive_sampling"] = scenario.tracker.config.adaptive_sampling;
+  summary["motion_compensation"] = scenario.tracker.config.motion_compensation;
   summary["outcome"] = outcome;
   summary["judge_outcome"] = verdict.outcome_name;
   summary["state_machine_outcome"] = machine_outcome;
@@ -885,11 +891,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   summary["renderer"] = renderer.description();
   if (video) summary["video"] = options.video_path;
   if (options.traces) summary["traces"] = std::move(traces);
-  if (!options.json_path.empty()) {
-    std::ofstream out(options.json_path);
-    if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
-    out << summary.dump(2) << "\n";
-  }
+  if (!options.json_path.empty()) WriteSummaryJson(options.json_path, summary);
   return summary;
 }
 

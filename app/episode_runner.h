@@ -79,6 +79,15 @@ nlohmann::json PoseJson(const Eigen::Isometry3d& T);
 /// The judge's verdict and evidence (outcome, times, failure detail).
 nlohmann::json JudgeJson(const humansim::JudgeResult& result);
 
+/// The evaluator `kind` names: kLearned loads `weights_path` (empty: the shipped model,
+/// core::learned::DefaultEvaluatorWeightsPath()). Throws what LearnedEvaluator throws.
+std::unique_ptr<core::GraspEvaluator> MakeGraspEvaluator(EvaluatorKind kind, const std::string& weights_path);
+/// "geometric" or "learned".
+const char* EvaluatorName(EvaluatorKind kind);
+/// The tracker of an episode of `scenario` run with `seed`: the scenario's tracker settings and
+/// a seed derived from `seed` (a replay of the episode's recording uses the same).
+core::VfasTrackerConfig EpisodeTrackerConfig(const Scenario& scenario, std::uint64_t seed);
+
 /// What `vfas run` writes and overrides.
 struct EpisodeOptions {
   /// MP4: third-person view | wrist RGB with candidates and the tracked grasp | wrist depth |

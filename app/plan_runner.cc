@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <set>
@@ -11,6 +10,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "app/summary_json.h"
 #include "app/video.h"
 #include "humansim/human_hand.h"
 #include "planner/kinematics.h"
@@ -306,11 +306,7 @@ nlohmann::json RunPlan(const Scenario& scenario, const PlanOptions& options) {
   summary["collisions"] = collisions;
   summary["final_q"] = ToStd(robot.q());
   if (video) summary["video"] = options.video_path;
-  if (!options.json_path.empty()) {
-    std::ofstream out(options.json_path);
-    if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
-    out << summary.dump(2) << "\n";
-  }
+  if (!options.json_path.empty()) WriteSummaryJson(options.json_path, summary);
   return summary;
 }
 

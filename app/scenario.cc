@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 
 #include "app/yaml_reader.h"
+#include "core/learned/learned_evaluator.h"
 #include "humansim/participant.h"
 #include "twin/object_model.h"
 #include "twin/renderer.h"
@@ -449,7 +450,6 @@ JudgeSpec ReadJudge(const YamlValue& value, const std::vector<twin::ObjectConfig
 // ---- closed-loop episodes (`vfas run`): method, latency, tracker, grasp, seed_proposal ----
 
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-constexpr char kDefaultWeightsPath[] = VFAS_SOURCE_DIR "/assets/models/vfas_evaluator_small.pt";
 
 EpisodeMethod ReadMethod(const YamlValue& value) {
   try {
@@ -505,13 +505,14 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   if (weights) {
     spec.weights_path = ReadExistingFile(*weights, search_dirs);
   } else if (spec.evaluator == EvaluatorKind::kLearned) {
+    const std::string shipped = core::learned::DefaultEvaluatorWeightsPath().string();
     std::error_code error;
-    if (!fs::is_regular_file(kDefaultWeightsPath, error)) {
+    if (!fs::is_regular_file(shipped, error)) {
       (evaluator ? *evaluator : value)
-          .Fail("the learned evaluator's default weights " + Quote(kDefaultWeightsPath) +
+          .Fail("the learned evaluator's default weights " + Quote(shipped) +
                 " do not exist; give tracker.weights or set tracker.evaluator: geometric");
     }
-    spec.weights_path = kDefaultWeightsPath;
+    spec.weights_path = shipped;
   }
   if (const auto v = map.Find("adaptive_sampling")) c.adaptive_sampling = v->AsBool();
   if (const auto v = map.Find("motion_compensation")) c.motion_compensation = v->AsBool();

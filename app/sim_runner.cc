@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 
 #include <opencv2/imgcodecs.hpp>
@@ -13,6 +12,7 @@
 
 #include "app/episode_runner.h"
 #include "app/joint_script.h"
+#include "app/summary_json.h"
 #include "app/video.h"
 #include "humansim/human_sim.h"
 #include "humansim/judge.h"
@@ -140,11 +140,7 @@ nlohmann::json RunSim(const Scenario& scenario, const SimOptions& options) {
     summary["turntable"] = {{"angle_rad", turntable->angle_rad()}, {"goal_angle_rad", turntable->goal_angle_rad()}};
   }
   if (video) summary["video"] = options.video_path;
-  if (!options.json_path.empty()) {
-    std::ofstream out(options.json_path);
-    if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
-    out << summary.dump(2) << "\n";
-  }
+  if (!options.json_path.empty()) WriteSummaryJson(options.json_path, summary);
   return summary;
 }
 

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -14,23 +13,14 @@
 
 #include "app/episode_runner.h"
 #include "app/episode_video.h"
+#include "app/summary_json.h"
 #include "app/video.h"
-#include "core/geometric_evaluator.h"
-#include "core/learned/learned_evaluator.h"
 #include "hw/replay_backend.h"
 
 namespace vfas::app {
 namespace {
 
 nlohmann::json Vector3Json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-std::unique_ptr<core::GraspEvaluator> MakeTrackEvaluator(const TrackOptions& options) {
-  if (options.evaluator == EvaluatorKind::kGeometric) return std::make_unique<core::GeometricEvaluator>();
-  const std::filesystem::path weights = options.weights_path.empty()
-                                            ? core::learned::DefaultEvaluatorWeightsPath()
-                                            : std::filesystem::path(options.weights_path);
-  return std::make_unique<core::learned::LearnedEvaluator>(weights);
-}
 
 nlohmann::json StepJson(int index, const core::VfasStepResult& r) {
   nlohmann::json j;
@@ -100,7 +90,7 @@ nlohmann::json RunTrack(const TrackOptions& options) {
   options.Validate();
   const auto wall_start = std::chrono::steady_clock::now();
   const hw::RecordingReader reader(options.recording_dir, options.reader);
-  std::unique_ptr<core::GraspEvaluator> evaluator = MakeTrackEvaluator(options);
+  std::unique_ptr<core::GraspEvaluator> evaluator = MakeGraspEvaluator(options.evaluator, options.weights_path);
   core::VfasTracker tracker(options.tracker, *evaluator);
   hw::ReplaySource source(reader, options.rate);
   if (options.recorded_seeds && !reader.has_tracker_seeds()) {
@@ -177,7 +167,7 @@ nlohmann::json RunTrack(const TrackOptions& options) {
                        {"unpaired_depth", stats.unpaired_depth},
                        {"frames_without_pose", stats.frames_without_pose},
                        {"camera_poses", stats.has_poses ? "per frame" : camera.T_base_camera ? "fixed" : "origin"}};
-  summary["evaluator"] = options.evaluator == EvaluatorKind::kGeometric ? "geometric" : "learned";
+  summary["evaluator"] = EvaluatorName(options.evaluator);
   summary["follow"] = options.follow;
   summary["recorded_seeds"] = options.recorded_seeds;
   summary["rate"] = hw::ReplayRateName(options.rate);
@@ -196,12 +186,7 @@ nlohmann::json RunTrack(const TrackOptions& options) {
     summary["video_fps"] = fps;
   }
   summary["frames"] = std::move(frames);
-  if (!options.json_path.empty()) {
-    std::ofstream out(options.json_path);
-    if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
-    out << summary.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write JSON '" + options.json_path + "'");
-  }
+  if (!options.json_path.empty()) WriteSummaryJson(options.json_path, summary);
   return summary;
 }
 
@@ -213,19 +198,14 @@ nlohmann::json RunReplayEpisode(const Scenario& scenario, const std::string& jso
   options.recording_dir = scenario.backend.replay.path;
   options.evaluator = scenario.tracker.evaluator;
   options.weights_path = scenario.tracker.weights_path;
-  options.tracker = scenario.tracker.config;
-  options.tracker.seed = DeriveSeed(scenario.seed, kTrackerSeedStream);  // as RunEpisode derives it
+  options.tracker = EpisodeTrackerConfig(scenario, scenario.seed);
   options.recorded_seeds = true;
   options.rate = scenario.backend.replay.rate;
   nlohmann::json summary = RunTrack(options);
   summary["backend"] = "replay";
   summary["scenario"] = scenario.name;
   summary["seed"] = scenario.seed;
-  if (!json_path.empty()) {
-    std::ofstream out(json_path);
-    out << summary.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write JSON '" + json_path + "'");
-  }
+  if (!json_path.empty()) WriteSummaryJson(json_path, summary);
   return summary;
 }
 
