@@ -435,7 +435,7 @@ HumanSpec ReadHuman(const YamlValue& value, const std::vector<twin::ObjectConfig
 }
 
 JudgeSpec ReadJudge(const YamlValue& value, const std::vector<twin::ObjectConfig>& objects) {
-  const YamlMap map(value, {"target", "timeout_s", "start_time_s", "hold_s"});
+  const YamlMap map(value, {"target", "timeout_s", "start_time_s", "hold_s", "held_confirm_s"});
   JudgeSpec spec;
   const YamlValue target = map.Get("target");
   spec.target = ReadNonEmptyString(target);
@@ -443,6 +443,9 @@ JudgeSpec ReadJudge(const YamlValue& value, const std::vector<twin::ObjectConfig
   if (const auto v = map.Find("timeout_s")) spec.config.timeout_s = v->AsDouble(Interval::OpenClosed(0.0, 3600.0));
   if (const auto v = map.Find("start_time_s")) spec.config.start_time_s = v->AsDouble(Interval::AtLeast(0.0));
   if (const auto v = map.Find("hold_s")) spec.config.hold_s = v->AsDouble(Interval::OpenClosed(0.0, 60.0));
+  if (const auto v = map.Find("held_confirm_s")) {
+    spec.config.held_confirm_s = v->AsDouble(Interval::Closed(0.0, 10.0));
+  }
   return spec;
 }
 
@@ -649,7 +652,7 @@ SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
                             "min_range_m", "max_range_m", "noise", "time_s", "view_distance_m",
                             "calibration_translation_sigma_m", "calibration_rotation_sigma_deg",
                             "grasp_translation_sigma_m", "grasp_rotation_sigma_deg", "num_points",
-                            "num_rotations", "depths_m", "max_approach_tilt_deg",
+                            "num_rotations", "depths_m", "max_approach_tilt_deg", "top_down",
                             "antipodal_cone_deg", "max_feasibility_checks", "feasibility_weight"});
   SeedProposalSpec spec;
   if (const auto v = map.Find("camera")) spec.camera = ReadViewCamera(*v);
@@ -689,6 +692,7 @@ SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
   if (const auto v = map.Find("max_approach_tilt_deg")) {
     p.max_approach_tilt_deg = v->AsDouble(Interval::OpenClosed(0.0, 180.0));
   }
+  if (const auto v = map.Find("top_down")) p.top_down = v->AsBool();
   if (const auto v = map.Find("antipodal_cone_deg")) p.antipodal_cone_deg = v->AsDouble(Interval::OpenClosed(0.0, 90.0));
   if (const auto v = map.Find("max_feasibility_checks")) {
     p.max_feasibility_checks = v->AsInt(Interval::Closed(1, 100000));
@@ -857,17 +861,29 @@ ReplaySpec ReadReplay(const YamlValue& value, const SearchDirs& search_dirs) {
 
 LiveSpec ReadLive(const YamlValue& value) {
   const YamlMap map(value, {"camera", "robot", "robot_ip", "dry_run", "camera_serial", "width", "height", "fps",
-                            "realtime", "gripper", "max_frame_age_s", "max_tracker_stall_s", "limit_fraction"});
+                            "realtime", "gripper", "max_frame_age_s", "max_tracker_stall_s", "limit_fraction",
+                            "seed_pose"});
   LiveSpec spec;
   if (const auto v = map.Find("camera")) {
     spec.camera = v->AsString();
-    if (spec.camera != "realsense") v->Fail("unknown camera " + Quote(spec.camera) + " (known: realsense)");
+    if (spec.camera != "realsense" && spec.camera != "twin") {
+      v->Fail("unknown camera " + Quote(spec.camera) + " (known: realsense, twin)");
+    }
   }
   if (const auto v = map.Find("robot")) {
     spec.robot = v->AsString();
-    if (spec.robot != "franka") v->Fail("unknown robot " + Quote(spec.robot) + " (known: franka)");
+    if (spec.robot != "franka" && spec.robot != "twin") v->Fail("unknown robot " + Quote(spec.robot) + " (known: franka, twin)");
   }
-  spec.franka.robot_ip = ReadNonEmptyString(map.Get("robot_ip"));
+  if ((spec.camera == "twin") != (spec.robot == "twin")) {
+    map.value().Fail("the twin plant is camera and robot together (camera: twin, robot: twin); got camera " +
+                     Quote(spec.camera) + ", robot " + Quote(spec.robot));
+  }
+  if (spec.robot == "franka") {
+    spec.franka.robot_ip = ReadNonEmptyString(map.Get("robot_ip"));
+  } else if (const auto v = map.Find("robot_ip")) {
+    v->Fail("only robot franka takes robot_ip");
+  }
+  if (const auto v = map.Find("seed_pose")) spec.T_base_seed = ReadPose(*v);
   if (const auto v = map.Find("dry_run")) spec.dry_run = v->AsBool();
   if (const auto v = map.Find("camera_serial")) spec.realsense.serial = ReadNonEmptyString(*v);
   if (const auto v = map.Find("width")) spec.realsense.width = v->AsInt(kImageSize);
@@ -884,7 +900,7 @@ LiveSpec ReadLive(const YamlValue& value) {
   if (const auto v = map.Find("limit_fraction")) spec.limit_fraction = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
   ValidateAt(map.value(), [&] {
     spec.realsense.Validate();
-    spec.franka.Validate();
+    if (spec.robot == "franka") spec.franka.Validate();
     spec.watchdog.Validate();
   });
   return spec;
@@ -910,7 +926,7 @@ void ReadBackendSections(const YamlMap& map, const SearchDirs& search_dirs, Scen
     spec.replay = ReadReplay(*replay, search_dirs);
   }
   if (spec.kind == BackendKind::kLive) {
-    if (!live) kind->Fail("backend live needs a `live` section with at least `robot_ip`");
+    if (!live) kind->Fail("backend live needs a `live` section (with `robot_ip` for the Panda, or `camera: twin` and `robot: twin`)");
     spec.live = ReadLive(*live);
   }
 }

@@ -24,6 +24,8 @@ double MillisecondsSince(Clock::time_point start) {
 }
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+/// A top-down approach closer than this to the one against the normal adds nothing, degrees.
+constexpr double kDistinctApproachDeg = 10.0;
 
 void Require(bool ok, const std::string& field, double value, const std::string& rule) {
   if (ok) return;
@@ -257,22 +259,31 @@ void SeedProposer::SampleCandidates(SeedProposal* out) {
   if (target_points_.empty()) return;
   const double cos_tilt = std::cos(config_.max_approach_tilt_deg * kDeg);
   std::uniform_int_distribution<std::size_t> pick(0, target_points_.size() - 1);
+  const Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
+  const double cos_distinct = std::cos(kDistinctApproachDeg * kDeg);
   for (int i = 0; i < config_.num_points; ++i) {
     const SurfacePoint& s = target_points_[pick(rng_)];
-    const Eigen::Vector3d z = -s.n_base;
-    if (z.dot(-Eigen::Vector3d::UnitZ()) < cos_tilt - 1e-12) continue;
-    // a tangent reference, then the closing axis at num_rotations angles over [0, π)
-    Eigen::Vector3d t0 = z.cross(Eigen::Vector3d::UnitX());
-    if (t0.norm() < 1e-3) t0 = z.cross(Eigen::Vector3d::UnitY());
-    t0.normalize();
-    const Eigen::Vector3d t1 = z.cross(t0);
-    for (int k = 0; k < config_.num_rotations; ++k) {
-      const double theta = std::numbers::pi * k / config_.num_rotations;
-      const Eigen::Vector3d y = std::cos(theta) * t0 + std::sin(theta) * t1;
-      for (double depth : config_.depths_m) {
-        ++out->num_sampled;
-        const Eigen::Isometry3d T = GraspFrame(s.p_base + depth * z, y, z);
-        if (IsAntipodal(T)) candidates_.push_back(T);
+    // approaches: against the normal; and straight down, unless that is nearly the same
+    Eigen::Vector3d approaches[2];
+    int num_approaches = 0;
+    const Eigen::Vector3d against = -s.n_base;
+    if (against.dot(down) >= cos_tilt - 1e-12) approaches[num_approaches++] = against;
+    if (config_.top_down && against.dot(down) < cos_distinct) approaches[num_approaches++] = down;
+    for (int a = 0; a < num_approaches; ++a) {
+      const Eigen::Vector3d& z = approaches[a];
+      // a tangent reference, then the closing axis at num_rotations angles over [0, π)
+      Eigen::Vector3d t0 = z.cross(Eigen::Vector3d::UnitX());
+      if (t0.norm() < 1e-3) t0 = z.cross(Eigen::Vector3d::UnitY());
+      t0.normalize();
+      const Eigen::Vector3d t1 = z.cross(t0);
+      for (int k = 0; k < config_.num_rotations; ++k) {
+        const double theta = std::numbers::pi * k / config_.num_rotations;
+        const Eigen::Vector3d y = std::cos(theta) * t0 + std::sin(theta) * t1;
+        for (double depth : config_.depths_m) {
+          ++out->num_sampled;
+          const Eigen::Isometry3d T = GraspFrame(s.p_base + depth * z, y, z);
+          if (IsAntipodal(T)) candidates_.push_back(T);
+        }
       }
     }
   }

@@ -12,7 +12,8 @@
 ///                                normal_max_depth_step_m), turned towards the camera
 ///   (target pixels)           -> sampled surface points p with normals n
 ///   (p, n)                    -> candidates: approach z = −n (tilted no more than
-///                                max_approach_tilt_deg from straight down the base z), the
+///                                max_approach_tilt_deg from straight down the base z) and,
+///                                with top_down, z = base −z (a mug's rim, a box's edge), the
 ///                                closing axis y at num_rotations angles in the tangent plane
 ///                                over [0, π), the TCP at each of depths_m past p along z
 ///   (candidates, target cloud) -> the antipodal test: in the slab the fingers sweep
@@ -57,6 +58,9 @@ struct SeedProposerConfig {
   /// the contacts mid-finger, about 2 cm behind the TCP.
   std::vector<double> depths_m = {0.01, 0.02, 0.03};
   double max_approach_tilt_deg = 90.0;   ///< approach at most this far from base −z
+  /// Also sample every point straight down the base −z (rims and edges, whose PCA normals the
+  /// scene camera's resolution smears; the evaluator judges them).
+  bool top_down = true;
   int normal_window_px = 3;              ///< normals: PCA over a (2r+1)² pixel window
   double normal_max_depth_step_m = 0.01; ///< neighbours deeper or shallower than this are left out
   int min_normal_points = 6;             ///< fewer neighbours: the pixel gets no normal
@@ -96,7 +100,7 @@ struct SeedProposal {
   std::vector<ProposedGrasp> ranked;  ///< the feasibility-checked candidates, best rank first
   int num_target_pixels = 0;    ///< pixels of the mask with valid depth
   int num_normals = 0;          ///< of those, pixels that got a normal
-  int num_sampled = 0;          ///< candidates sampled (points × rotations × depths)
+  int num_sampled = 0;          ///< candidates sampled (points × approaches × rotations × depths)
   int num_antipodal = 0;        ///< candidates that passed the antipodal test
   int num_scene_points = 0;     ///< scene points the crops were cut from
   int num_feasibility_checks = 0;  ///< grasps given to the callback (twins included)

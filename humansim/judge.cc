@@ -42,6 +42,7 @@ void CheckConfig(const JudgeConfig& c) {
                                 std::to_string(c.start_time_s));
   }
   CheckNonNegative("hold_s", c.hold_s);
+  CheckNonNegative("held_confirm_s", c.held_confirm_s);
   CheckNonNegative("contact_distance_m", c.contact_distance_m);
   CheckNonNegative("min_finger_force_n", c.min_finger_force_n);
   CheckNonNegative("link_support_force_n", c.link_support_force_n);
@@ -326,8 +327,8 @@ void EpisodeJudge::AfterStep(double t_s) {
   if (CheckRobotContacts() || CheckDrop()) return;
 
   if (observation_.held) {
-    result_.object_was_held = true;
     if (!hold_since_s_) hold_since_s_ = t_s;
+    if (t_s - *hold_since_s_ >= config_.held_confirm_s - kTimeEpsilonS) result_.object_was_held = true;
     if (t_s - *hold_since_s_ >= config_.hold_s - kTimeEpsilonS) {
       result_.time_to_success_s = t_s - result_.start_time_s;
       Decide(EpisodeOutcome::kSuccess, "");

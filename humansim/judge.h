@@ -46,6 +46,10 @@ struct JudgeConfig {
   /// Success needs the object held (see JudgeObservation::held) continuously this long; it is
   /// decided at the end of the hold.
   double hold_s = 0.5;
+  /// The object counts as having been held (so that putting it back on a support is a drop)
+  /// once held this long without a break, s: fingers that tip an object while closing, so that
+  /// it rests on them for a step or two before it settles back, have not dropped it.
+  double held_confirm_s = 0.1;
   /// Bodies nearer than this count as touching (Bullet contact distance, margins included), m.
   double contact_distance_m = 0.001;
   /// A finger holds the object only where a contact normal (finger towards object) is within
@@ -101,8 +105,8 @@ struct JudgeResult {
   std::optional<double> time_to_grasp_s;
   /// Time success was decided (end of the hold), from the start time, s.
   std::optional<double> time_to_success_s;
-  /// The object was held (JudgeObservation::held) at some step: lifted off its support or
-  /// taken from the human.
+  /// The object was held (JudgeObservation::held) for JudgeConfig::held_confirm_s without a
+  /// break: lifted off its support or taken from the human.
   bool object_was_held = false;
   /// Failures: a sentence saying what happened ("" while running and on success).
   std::string failure_detail;
@@ -127,8 +131,8 @@ struct JudgeResult {
 /// 2. robot–scene collision: a non-finger robot link pressing on a support with a mean force
 ///    (over support_force_window_s) above link_support_force_n, or any robot link above
 ///    finger_support_force_n.
-/// 3. dropped: the object below the floor; or, once it was held (lifted off its support or
-///    taken from the human) or the human let go of it (SetHumanGripping true, then false), on
+/// 3. dropped: the object below the floor; or, once it was held for held_confirm_s (lifted off
+///    its support or taken from the human) or the human let go of it (SetHumanGripping true, then false), on
 ///    a support without both fingers holding it.
 /// 4. success: held (JudgeObservation::held) continuously for hold_s.
 /// 5. timeout: timeout_s after the start time.
