@@ -10,6 +10,7 @@
 
 #include "app/commands.h"
 #include "app/episode_runner.h"
+#include "app/live_runner.h"
 #include "app/scenario.h"
 #include "app/track_runner.h"
 #include "hw/live_backend.h"
@@ -71,6 +72,46 @@ int ReplayScenario(const RunArgs& args, const Scenario& scenario, const EpisodeO
   return kExitOk;
 }
 
+// backend: live: the closed loop on the devices of the scenario's `live` section.
+int LiveScenario(const RunArgs& args, const Scenario& scenario, const EpisodeOptions& options) {
+  if (!options.video_path.empty() || !options.record_dir.empty()) {
+    std::cerr << "error: " << args.scenario_path << ": backend live takes neither --video nor --record yet\n";
+    return kExitBadInput;
+  }
+  if (options.method && *options.method != EpisodeMethod::kVfas) {
+    std::cerr << "error: " << args.scenario_path << ": backend live runs method vfas only\n";
+    return kExitBadInput;
+  }
+  LiveOptions live;
+  live.json_path = options.json_path;
+  live.duration_s = options.duration_s;
+  live.latency = options.latency;
+  live.traces = options.traces;
+  nlohmann::json summary;
+  try {
+    summary = RunLiveEpisode(scenario, live);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << args.scenario_path << ": backend live: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::runtime_error& e) {
+    std::cerr << "error: " << args.scenario_path << ": backend live: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  const nlohmann::json& safety = summary["safety"];
+  std::printf("%s (live: camera %s, robot %s, %s clock%s): %s (state machine %s, watchdog %s)\n", scenario.name.c_str(),
+              summary["camera"].get<std::string>().c_str(), summary["robot_port"].get<std::string>().c_str(),
+              summary["clock"].get<std::string>().c_str(), safety["dry_run"].get<bool>() ? ", dry run" : "",
+              summary["outcome"].get<std::string>().c_str(), summary["state_machine_outcome"].get<std::string>().c_str(),
+              summary["watchdog"]["status"].get<std::string>().c_str());
+  std::printf("%.2f s, %d tracker iterations; commands sent %lld, suppressed %lld, limited %lld\n",
+              Number(summary, "duration_s"), summary["loop"]["iterations"].get<int>(),
+              static_cast<long long>(safety["commands_sent"].get<std::int64_t>()),
+              static_cast<long long>(safety["commands_suppressed"].get<std::int64_t>()),
+              static_cast<long long>(safety["commands_limited"].get<std::int64_t>()));
+  if (!options.json_path.empty()) std::printf("summary: %s\n", options.json_path.c_str());
+  return kExitOk;
+}
+
 int RunEpisodeCommand(RunArgs& args) {
   EpisodeOptions options = args.options;
   if (!args.latency.empty()) options.latency = LatencyModel::Parse(args.latency);
@@ -96,18 +137,7 @@ int RunEpisodeCommand(RunArgs& args) {
     return kExitBadInput;
   }
   if (scenario.backend.kind == BackendKind::kReplay) return ReplayScenario(args, scenario, options);
-  if (scenario.backend.kind == BackendKind::kLive) {
-    try {
-      hw::RequireLiveBackend(scenario.backend.live.camera, scenario.backend.live.robot);
-    } catch (const std::exception& e) {
-      std::cerr << "error: " << args.scenario_path << ": backend live: " << e.what() << "\n";
-      return kExitBadInput;
-    }
-    std::cerr << "error: " << args.scenario_path
-              << ": backend live: the closed loop on the real robot is not wired into `vfas run` yet; the camera "
-                 "and robot ports (hw/live_backend.h) and `vfas track` on their recordings are\n";
-    return kExitBadInput;
-  }
+  if (scenario.backend.kind == BackendKind::kLive) return LiveScenario(args, scenario, options);
   nlohmann::json summary;
   try {
     summary = RunEpisode(scenario, options);

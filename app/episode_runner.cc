@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include "app/episode_video.h"
+#include "app/loop_parts.h"
 #include "app/plan_runner.h"
 #include "app/seed_proposal.h"
 #include "app/summary_json.h"
@@ -142,23 +143,7 @@ using core::GraspPhase;
 // The video's own wrist camera noise (streams below 1000 are the scenario loader's, scenario.h).
 constexpr std::uint64_t kVideoWristSeedStream = 1000;
 
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
 std::vector<double> ToStd(const Eigen::VectorXd& v) { return {v.data(), v.data() + v.size()}; }
-
-/// mean, p50, p95, max of `values` (null when empty).
-nlohmann::json Stats(std::vector<double> values) {
-  if (values.empty()) return nullptr;
-  std::sort(values.begin(), values.end());
-  const auto quantile = [&](double q) {
-    return values[static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)))];
-  };
-  const double mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
-  return {{"mean", mean}, {"p50", quantile(0.5)}, {"p95", quantile(0.95)}, {"max", values.back()},
-          {"count", values.size()}};
-}
 
 const char* PredictorName(PredictorKind kind) {
   switch (kind) {
@@ -179,26 +164,6 @@ core::GraspPredictorConfig PredictorConfig(const TrackerSpec& spec) {
   config.acceleration_sigma_mps2 = spec.predictor_acceleration_mps2;
   config.measurement_sigma_m = spec.predictor_measurement_m;
   return config;
-}
-
-/// From the final approach on the fingers close in on the target (and in a handover on the
-/// hand holding it) by design.
-bool ClosingIn(GraspPhase phase, bool grasped) {
-  return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
-         phase == GraspPhase::kLifting || (phase == GraspPhase::kDone && grasped);
-}
-
-/// Whether the grasp target may be between the fingers in `phase`: from the pre-grasp on (the
-/// planner's finger envelope reaches past the finger tips, so the pre-grasp 8 cm back already
-/// touches it with margin).
-bool TargetMayTouch(GraspPhase phase, bool grasped) {
-  return phase == GraspPhase::kPreGrasp || ClosingIn(phase, grasped);
-}
-
-/// The state machine ignores estimates in these phases and steps at the control rate there.
-bool StepsAtControlRate(GraspPhase phase) {
-  return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
-         phase == GraspPhase::kLifting || phase == GraspPhase::kDone;
 }
 
 /// The planner's view of the twin: the table, the obstacles and the turntable as static boxes, every free object
@@ -304,51 +269,6 @@ class HumanContactCounter final {
   double contact_s_ = 0.0;
 };
 
-/// The robot's own gripper in its wrist camera's view: the open fingers (at the measured width)
-/// and the hand's front, boxes in the TCP frame grown by a margin. A real setup removes them
-/// the same way, from the gripper's known geometry and its measured width (a self filter);
-/// left in, the fingers seen at the pre-grasp sit inside every candidate's finger volume.
-class GripperSelfFilter final {
- public:
-  /// Zeroes the depth of `frame`'s pixels whose point lies in the gripper's boxes.
-  void Apply(const Eigen::Isometry3d& T_base_tcp, double width_m, core::RgbdFrame* frame) {
-    constexpr double kMarginM = 0.006;
-    const core::PandaHandGeometry h;
-    const double half = 0.5 * width_m;
-    boxes_.clear();
-    for (const double side : {1.0, -1.0}) {
-      const double y0 = side * (half - kMarginM), y1 = side * (half + h.finger_thickness_m + kMarginM);
-      boxes_.emplace_back(Eigen::Vector3d(-h.finger_half_width_x_m - kMarginM, std::min(y0, y1), h.finger_z_min_m - kMarginM),
-                          Eigen::Vector3d(h.finger_half_width_x_m + kMarginM, std::max(y0, y1), h.finger_z_max_m + kMarginM));
-    }
-    boxes_.emplace_back(Eigen::Vector3d(-h.palm_half_x_m - kMarginM, -h.palm_half_y_m - kMarginM, h.palm_z_max_m - 0.1),
-                        Eigen::Vector3d(h.palm_half_x_m + kMarginM, h.palm_half_y_m + kMarginM, h.palm_z_max_m + kMarginM));
-    const Eigen::Isometry3d T_tcp_camera = T_base_tcp.inverse() * frame->T_base_camera;
-    const Eigen::Matrix3f R = T_tcp_camera.linear().cast<float>();
-    const Eigen::Vector3f t = T_tcp_camera.translation().cast<float>();
-    const core::CameraIntrinsics& k = frame->intrinsics;
-    cv::Mat& depth = frame->depth;
-    for (int v = 0; v < depth.rows; ++v) {
-      float* row = depth.ptr<float>(v);
-      const float y_over_z = static_cast<float>((v - k.cy) / k.fy);
-      for (int u = 0; u < depth.cols; ++u) {
-        const float z = row[u];
-        if (!(z > 0.f)) continue;
-        const Eigen::Vector3f p = R * Eigen::Vector3f(static_cast<float>((u - k.cx) / k.fx) * z, y_over_z * z, z) + t;
-        for (const Eigen::AlignedBox3d& box : boxes_) {
-          if (box.contains(p.cast<double>())) {
-            row[u] = 0.f;
-            break;
-          }
-        }
-      }
-    }
-  }
-
- private:
-  std::vector<Eigen::AlignedBox3d> boxes_;
-};
-
 /// A tracker iteration between its frame and the time its result applies.
 struct PendingResult {
   core::VfasStepResult result;
@@ -357,11 +277,6 @@ struct PendingResult {
   double latency_s = 0.0;
   double capture_time_s = 0.0;
 };
-
-nlohmann::json TimingsJson(const core::StepTimings& t) {
-  return {{"flow", t.flow_ms}, {"backproject", t.backproject_ms}, {"crop", t.crop_ms},
-          {"evaluate", t.evaluate_ms}, {"score", t.score_ms}, {"total", t.total_ms}};
-}
 
 nlohmann::json ProposalJson(const SeedProposalResult& r) {
   const core::SeedProposal& p = r.proposal;
@@ -421,19 +336,6 @@ core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, co
     }
     return score;
   };
-}
-
-/// The goal wrapper of an episode: the scenario's `planner:` settings, made iteration-bounded
-/// (so reproducible) under a fixed latency.
-planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const LatencyModel& latency) {
-  planner::GoalWrapperConfig config = MakeGoalWrapperConfig(scenario);
-  if (latency.kind == LatencyModel::Kind::kFixed) {
-    constexpr int kDeterministicIterations = 3000;
-    if (config.replanner.max_iterations == 0) config.replanner.max_iterations = kDeterministicIterations;
-    config.replanner.max_time_s = std::max(config.replanner.max_time_s, 5.0);
-    config.replanner.shortcut_time_s = std::max(config.replanner.shortcut_time_s, 1.0);
-  }
-  return config;
 }
 
 }  // namespace

@@ -56,6 +56,7 @@ class EpisodeScene final {
   EpisodeScene& operator=(const EpisodeScene&) = delete;
 
   twin::SimWorld& world() { return scene_.world(); }
+  const twin::SimWorld& world() const { return scene_.world(); }
   twin::SimRobot& robot() { return scene_.robot(); }
   humansim::Turntable* turntable() { return turntable_.get(); }
   humansim::HumanSim* human() { return human_.get(); }

@@ -285,10 +285,15 @@ struct ReplaySpec {
 
 /// `live:`: the real camera and robot, and the safety layer in front of the robot.
 struct LiveSpec {
-  std::string camera = "realsense";  ///< the only camera: hw::RealSenseSource
-  std::string robot = "franka";      ///< the only robot: hw::FrankaRobotPort
+  /// "realsense" (hw::RealSenseSource) or "twin" (the twin as the plant, app/live_runner.h;
+  /// with robot "twin" only).
+  std::string camera = "realsense";
+  std::string robot = "franka";      ///< "franka" (hw::FrankaRobotPort) or "twin"
+  /// The seed grasp a static run starts tracking from, robot base frame (the loop has no scene
+  /// camera to propose one); handovers start from the paper's handover init.
+  std::optional<Eigen::Isometry3d> T_base_seed;
   hw::RealSenseConfig realsense;     ///< serial, stream size and rate
-  hw::FrankaConfig franka;           ///< robot_ip (required), realtime, gripper
+  hw::FrankaConfig franka;           ///< robot_ip (required with robot franka), realtime, gripper
   /// Run everything, send no command (hw::SafeRobotPort / SafeGripperPort). On by default:
   /// the robot moves only with `dry_run: false`.
   bool dry_run = true;

@@ -1,0 +1,93 @@
+#include "app/loop_parts.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "app/plan_runner.h"
+#include "core/grasp_crop.h"
+
+namespace vfas::app {
+
+using core::GraspPhase;
+
+bool ClosingIn(core::GraspPhase phase, bool grasped) {
+  return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
+         phase == GraspPhase::kLifting || (phase == GraspPhase::kDone && grasped);
+}
+
+bool TargetMayTouch(core::GraspPhase phase, bool grasped) {
+  return phase == GraspPhase::kPreGrasp || ClosingIn(phase, grasped);
+}
+
+bool StepsAtControlRate(core::GraspPhase phase) {
+  return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
+         phase == GraspPhase::kLifting || phase == GraspPhase::kDone;
+}
+
+planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const LatencyModel& latency) {
+  planner::GoalWrapperConfig config = MakeGoalWrapperConfig(scenario);
+  if (latency.kind == LatencyModel::Kind::kFixed) {
+    constexpr int kDeterministicIterations = 3000;
+    if (config.replanner.max_iterations == 0) config.replanner.max_iterations = kDeterministicIterations;
+    config.replanner.max_time_s = std::max(config.replanner.max_time_s, 5.0);
+    config.replanner.shortcut_time_s = std::max(config.replanner.shortcut_time_s, 1.0);
+  }
+  return config;
+}
+
+void GripperSelfFilter::Apply(const Eigen::Isometry3d& T_base_tcp, double width_m, core::RgbdFrame* frame) {
+  constexpr double kMarginM = 0.006;
+  const core::PandaHandGeometry h;
+  const double half = 0.5 * width_m;
+  boxes_.clear();
+  for (const double side : {1.0, -1.0}) {
+    const double y0 = side * (half - kMarginM), y1 = side * (half + h.finger_thickness_m + kMarginM);
+    boxes_.emplace_back(Eigen::Vector3d(-h.finger_half_width_x_m - kMarginM, std::min(y0, y1), h.finger_z_min_m - kMarginM),
+                        Eigen::Vector3d(h.finger_half_width_x_m + kMarginM, std::max(y0, y1), h.finger_z_max_m + kMarginM));
+  }
+  boxes_.emplace_back(Eigen::Vector3d(-h.palm_half_x_m - kMarginM, -h.palm_half_y_m - kMarginM, h.palm_z_max_m - 0.1),
+                      Eigen::Vector3d(h.palm_half_x_m + kMarginM, h.palm_half_y_m + kMarginM, h.palm_z_max_m + kMarginM));
+  const Eigen::Isometry3d T_tcp_camera = T_base_tcp.inverse() * frame->T_base_camera;
+  const Eigen::Matrix3f R = T_tcp_camera.linear().cast<float>();
+  const Eigen::Vector3f t = T_tcp_camera.translation().cast<float>();
+  const core::CameraIntrinsics& k = frame->intrinsics;
+  cv::Mat& depth = frame->depth;
+  for (int v = 0; v < depth.rows; ++v) {
+    float* row = depth.ptr<float>(v);
+    const float y_over_z = static_cast<float>((v - k.cy) / k.fy);
+    for (int u = 0; u < depth.cols; ++u) {
+      const float z = row[u];
+      if (!(z > 0.f)) continue;
+      const Eigen::Vector3f p = R * Eigen::Vector3f(static_cast<float>((u - k.cx) / k.fx) * z, y_over_z * z, z) + t;
+      for (const Eigen::AlignedBox3d& box : boxes_) {
+        if (box.contains(p.cast<double>())) {
+          row[u] = 0.f;
+          break;
+        }
+      }
+    }
+  }
+}
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+nlohmann::json Stats(std::vector<double> values) {
+  if (values.empty()) return nullptr;
+  std::sort(values.begin(), values.end());
+  const auto quantile = [&](double q) {
+    return values[static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)))];
+  };
+  const double mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+  return {{"mean", mean}, {"p50", quantile(0.5)}, {"p95", quantile(0.95)}, {"max", values.back()},
+          {"count", values.size()}};
+}
+
+nlohmann::json TimingsJson(const core::StepTimings& t) {
+  return {{"flow", t.flow_ms}, {"backproject", t.backproject_ms}, {"crop", t.crop_ms},
+          {"evaluate", t.evaluate_ms}, {"score", t.score_ms}, {"total", t.total_ms}};
+}
+
+}  // namespace vfas::app

@@ -1,0 +1,56 @@
+#pragma once
+
+/// @file
+/// Parts of the closed loop that `vfas run` shares between the twin (app/episode_runner.h) and
+/// live devices (app/live_runner.h): which phases close in on the target, the gripper's self
+/// filter, the goal wrapper's configuration, and the summary's statistics.
+
+#include <chrono>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "app/scenario.h"
+#include "core/grasp_state_machine.h"
+#include "core/rgbd_frame.h"
+#include "core/vfas_tracker.h"
+#include "planner/goal_wrapper.h"
+
+namespace vfas::app {
+
+/// From the final approach on the fingers close in on the target (and in a handover on the
+/// hand holding it) by design.
+bool ClosingIn(core::GraspPhase phase, bool grasped);
+/// Whether the grasp target may be between the fingers in `phase`: from the pre-grasp on (the
+/// planner's finger envelope reaches past the finger tips, so the pre-grasp 8 cm back already
+/// touches it with margin).
+bool TargetMayTouch(core::GraspPhase phase, bool grasped);
+/// The state machine ignores estimates in these phases and steps at the control rate there.
+bool StepsAtControlRate(core::GraspPhase phase);
+
+/// The goal wrapper of an episode: the scenario's `planner:` settings, made iteration-bounded
+/// (so reproducible) under a fixed latency.
+planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const LatencyModel& latency);
+
+/// The robot's own gripper in its wrist camera's view: the open fingers (at the measured width)
+/// and the hand's front, boxes in the TCP frame grown by a margin. A real setup removes them
+/// the same way, from the gripper's known geometry and its measured width (a self filter);
+/// left in, the fingers seen at the pre-grasp sit inside every candidate's finger volume.
+class GripperSelfFilter final {
+ public:
+  /// Zeroes the depth of `frame`'s pixels whose point lies in the gripper's boxes.
+  void Apply(const Eigen::Isometry3d& T_base_tcp, double width_m, core::RgbdFrame* frame);
+
+ private:
+  std::vector<Eigen::AlignedBox3d> boxes_;
+};
+
+/// Wall milliseconds since `start` (steady clock).
+double MillisecondsSince(std::chrono::steady_clock::time_point start);
+/// mean, p50, p95, max and count of `values` (null when empty).
+nlohmann::json Stats(std::vector<double> values);
+/// A tracker step's stage timings, ms.
+nlohmann::json TimingsJson(const core::StepTimings& t);
+
+}  // namespace vfas::app
