@@ -93,7 +93,8 @@ struct GraspStateMachineConfig {
   // gripper
   double gripper_open_width_m = 0.08;    ///< opened to this at start and after an empty close
   double gripper_open_speed_mps = 0.1;
-  double grasp_speed_mps = 0.05;         ///< GripperPort::Grasp speed
+  /// GripperPort::Grasp speed (a handover's person lets go as soon as the fingers touch)
+  double grasp_speed_mps = 0.1;
   double grasp_force_n = 40.0;           ///< GripperPort::Grasp force
   double close_timeout_s = 3.0;          ///< the gripper must report grasped within this, s
   /// Stopped, not grasped and no wider than this: the close found nothing ("width ≈ 0").

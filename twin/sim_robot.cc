@@ -32,6 +32,7 @@ constexpr double kServoTimeConstantS = 0.005;
 // A finger slower than this while grasping counts as stopped by the object.
 constexpr double kFingerStallSpeedMps = 0.002;
 constexpr double kGraspSettleS = 0.05;
+constexpr double kClosedWidthM = 0.003;  // fingers this close are closed on nothing (they stop ~1.5 mm apart)
 constexpr double kFingerSpeedFilterS = 0.02;
 constexpr double kFingerFriction = 1.2;
 constexpr double kLinkFriction = 0.5;
@@ -562,7 +563,10 @@ void SimRobot::AfterStep(double /*t_s*/) {
   const double alpha = dt / (kFingerSpeedFilterS + dt);
   gripper_.filtered_speed_mps_ += alpha * (speed - gripper_.filtered_speed_mps_);
   if (gripper_.mode_ == SimGripper::Mode::kGrasp) {
-    const bool stopped = std::abs(gripper_.filtered_speed_mps_) < kFingerStallSpeedMps;
+    // stopped by an object, or closed on nothing: fingers pressed against each other jitter
+    // faster than the stall speed, but they have nowhere left to go
+    const double width_m = multibody_->getJointPos(fingers_[0]->link) + multibody_->getJointPos(fingers_[1]->link);
+    const bool stopped = std::abs(gripper_.filtered_speed_mps_) < kFingerStallSpeedMps || width_m < kClosedWidthM;
     gripper_.stalled_s_ = stopped ? gripper_.stalled_s_ + dt : 0.0;
   }
 }
@@ -658,22 +662,16 @@ core::GripperState SimGripper::ReadState() const {
     return s;
   }
   s.is_moving = stalled_s_ < kGraspSettleS;
-  if (s.is_moving || s.width_m < 1e-3) return s;
-  // grasped: both fingers stopped on the same object, not on each other
+  if (s.is_moving || s.width_m < kClosedWidthM) return s;
+  // grasped: both fingers stopped on something other than the robot (as a Franka Hand reports a
+  // grasp when its fingers stop short of closing: it cannot tell an object from a hand)
   const auto touching = [&](int finger) {
-    std::vector<const btCollisionObject*> bodies;
     for (const ContactPoint& c : robot_->world_.Contacts(robot_->finger_colliders_[finger], nullptr, 0.001)) {
-      if (!robot_->collider_links_.count(c.b)) bodies.push_back(c.b);
+      if (!robot_->collider_links_.count(c.b)) return true;
     }
-    return bodies;
+    return false;
   };
-  const auto left = touching(0), right = touching(1);
-  for (const btCollisionObject* body : left) {
-    if (std::find(right.begin(), right.end(), body) != right.end()) {
-      s.is_grasped = true;
-      break;
-    }
-  }
+  s.is_grasped = touching(0) && touching(1);
   return s;
 }
 

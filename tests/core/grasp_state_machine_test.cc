@@ -222,7 +222,7 @@ TEST(GraspStateMachineTest, StaticHappyPathVisitsPhasesInOrder) {
   EXPECT_EQ(c.phase, GraspPhase::kClosing);
   ASSERT_EQ(h.gripper.calls.size(), 2u);
   EXPECT_EQ(h.gripper.calls[1].kind, RecordingGripper::Call::Kind::kGrasp);
-  EXPECT_DOUBLE_EQ(h.gripper.calls[1].first, 0.05);   // grasp_speed_mps
+  EXPECT_DOUBLE_EQ(h.gripper.calls[1].first, GraspStateMachineConfig{}.grasp_speed_mps);
   EXPECT_DOUBLE_EQ(h.gripper.calls[1].second, 40.0);  // grasp_force_n
 
   h.gripper_state = GripperState{.width_m = 0.07, .is_moving = true};

@@ -206,6 +206,13 @@ TEST(SimRobotTest, GripperClosingOnNothingIsNotAGrasp) {
   const core::GripperState g = scene.robot().gripper().ReadState();
   EXPECT_FALSE(g.is_grasped);
   EXPECT_LT(g.width_m, 0.003);  // closed, as far as the finger limits' solver rows converge
+  // and done: fingers pressed against each other jitter, but the gripper has stopped (the
+  // state machine then sees an empty grasp, not a close that never ends)
+  EXPECT_FALSE(g.is_moving) << g.width_m;
+  for (int i = 0; i < 200; ++i) {
+    scene.world().Step();
+    ASSERT_FALSE(scene.robot().gripper().ReadState().is_moving) << "step " << i << " width " << scene.robot().gripper().ReadState().width_m;
+  }
 }
 
 TEST(SimRobotTest, SameCommandsGiveBitIdenticalStates) {
