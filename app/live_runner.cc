@@ -109,7 +109,11 @@ class TrackerThread final {
     try {
       while (!stop_) {
         std::optional<core::RgbdFrame> frame = camera_.Next();  // waits up to the camera's timeout
-        if (!frame) continue;
+        if (!frame) {
+          // a source that answers at once (an ended recording) must not spin the core
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          continue;
+        }
         last_frame_s_ = frame->timestamp_s;
         Eigen::Isometry3d T_base_seed;
         ArmSnapshot arm;

@@ -18,6 +18,8 @@
 #include <nlohmann/json.hpp>
 
 #include "app/scenario.h"
+#include "hw/replay_backend.h"
+#include "hw/tum_recording.h"
 #include "tests/app/vfas_cli.h"
 
 namespace vfas::app {
@@ -147,6 +149,69 @@ TEST(LiveRunnerTest, ACameraThatStopsDeliveringTripsTheWatchdogAndTheArmBrakesTo
   const core::JointState state = plant.scene().robot().ReadState();
   EXPECT_LT(state.qd.cwiseAbs().maxCoeff(), 0.02) << state.qd.transpose();
   EXPECT_NE(run["state_machine_outcome"], "success");
+}
+
+/// Frames of a recording at its recorded rate, stamped with their delivery time on `clock`: a
+/// camera in real time, without the camera.
+class RestampedReplay final : public core::RgbdSource {
+ public:
+  RestampedReplay(const hw::RecordingReader& reader, const LoopClock& clock)
+      : replay_(reader, hw::ReplayRate::kRecorded), clock_(clock) {}
+  std::optional<core::RgbdFrame> Next() override {
+    std::optional<core::RgbdFrame> frame = replay_.Next();
+    if (frame) frame->timestamp_s = clock_.Now();
+    return frame;
+  }
+
+ private:
+  hw::ReplaySource replay_;
+  const LoopClock& clock_;
+};
+
+TEST(LiveRunnerTest, InRealTimeTheTrackerRunsOnItsOwnThreadAndAnEndedStreamTripsTheWatchdog) {
+  // the wrist frames of the rehearsal's first 1.5 s (the person carries the bottle in), recorded
+  // from the plant; then the loop on the steady clock, in dry run, fed them at their rate
+  Scenario scenario = LoadScenario(kRehearsal);
+  scenario.tracker.evaluator = EvaluatorKind::kGeometric;  // light: the test runs beside others
+  scenario.backend.live.dry_run = true;
+  scenario.backend.live.watchdog.max_frame_age_s = 0.5;      // generous under a loaded CI machine
+  scenario.backend.live.watchdog.max_tracker_stall_s = 2.0;
+  TwinPlant plant(scenario, scenario.seed);
+  const fs::path dir = fs::temp_directory_path() / ("live_realtime_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  {
+    hw::RecordingWriter writer(dir, plant.camera().intrinsics());
+    for (int i = 0; i < 45; ++i) {
+      plant.SleepUntil(i / 30.0);
+      writer.WriteFrame(plant.camera().Capture());
+    }
+  }
+  const hw::RecordingReader reader(dir);
+  SteadyLoopClock clock;
+  RestampedReplay camera(reader, clock);
+  LiveDevices devices = plant.Devices();
+  devices.camera = &camera;
+  devices.clock = &clock;
+  devices.tracking_started = nullptr;
+  devices.plant_done = nullptr;
+  LiveOptions options;
+  options.duration_s = 5.0;
+  const nlohmann::json run = RunLiveLoop(scenario, options, devices);
+  fs::remove_all(dir);
+
+  EXPECT_EQ(run["clock"], "steady");
+  EXPECT_EQ(run["latency"], "measured");
+  // the thread stepped on the stream while it lasted (1.5 s at 30 fps)
+  EXPECT_GE(run["loop"]["iterations"].get<int>(), 5);
+  EXPECT_LE(run["loop"]["iterations"].get<int>(), 45);
+  EXPECT_EQ(run["safety"]["commands_sent"], 0);
+  EXPECT_GT(run["safety"]["commands_suppressed"].get<int>(), 20);
+  // then the stream ended: the newest frame grew older than 0.5 s and the watchdog stopped the arm
+  EXPECT_EQ(run["outcome"], "watchdog_stop") << run["watchdog"].dump();
+  EXPECT_EQ(run["watchdog"]["status"], "stale_frame");
+  const double stop_s = run["watchdog"]["stop_time_s"].get<double>();
+  EXPECT_GT(stop_s, 1.5 + 0.5 - 0.1);
+  EXPECT_LT(stop_s, options.duration_s);
 }
 
 TEST(LiveRunnerTest, ALiveRunNeedsAWayToStart) {
