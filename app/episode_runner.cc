@@ -392,18 +392,11 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   // (from the final approach on, a second world and wrapper: the final human margin, no
   // slowdown, and the target no obstacle)
   const planner::Kinematics kinematics(MakeKinematicsConfig(scenario));
-  planner::CollisionWorld collision(kinematics, MakeCollisionWorldConfig(scenario));
+  LoopWrappers wrappers(kinematics, scenario, latency);
+  planner::CollisionWorld& collision = wrappers.world(false);
+  planner::CollisionWorld& collision_near = wrappers.world(true);
   PlannerScene planner_scene(scenario, scene, &collision, true);
-  planner::GoalWrapper wrapper(collision, WrapperConfig(scenario, latency));
-  planner::CollisionWorldConfig near_config = MakeCollisionWorldConfig(scenario);
-  near_config.human_margin_m = std::min(near_config.human_margin_m, grasp.final_human_margin_m);
-  near_config.margin_m = std::min(near_config.margin_m, grasp.final_scene_margin_m);
-  planner::CollisionWorld collision_near(kinematics, near_config);
   PlannerScene planner_scene_near(scenario, scene, &collision_near, false);
-  planner::GoalWrapperConfig near_wrapper_config = WrapperConfig(scenario, latency);
-  near_wrapper_config.min_speed_scale = 1.0;  // near the object by design: the approach speed limits
-  planner::GoalWrapper wrapper_near(collision_near, near_wrapper_config);
-  bool near_active = false;
   HumanContactCounter contacts(world, robot, scene.human());
   GripperSelfFilter self_filter;
 
@@ -644,12 +637,10 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                                                                               : planner::TargetContact::kForbidden;
       // (contact mode) -> the wrapper: a switch restarts the other from the measured state
       const bool near = started && ClosingIn(machine.phase(), g.is_grasped);
-      if (near != near_active) (near ? wrapper_near : wrapper).Reset();
-      near_active = near;
       (near ? planner_scene_near : planner_scene).Update();
       const Clock::time_point tick_start = Clock::now();
       const planner::TickResult result =
-          (near ? wrapper_near : wrapper).Tick(T_base_goal, robot.ReadState(), control_dt, tick);
+          wrappers.Tick(near, T_base_goal, robot.ReadState(), control_dt, tick);
       control_ms.push_back(MillisecondsSince(tick_start));
       ++wrapper_status[std::string(planner::to_string(result.status))];
       // a stop for safety (or an unreachable goal): what is nearest, for the summary
@@ -765,7 +756,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                         {"margin_m", collision.config().margin_m},
                         {"human_margin_m", collision.config().human_margin_m}, {"ticks", control_ms.size()}, {"tick_ms", Stats(control_ms)},
                         {"final_human_margin_m", collision_near.config().human_margin_m},
-                        {"status_ticks", wrapper_status}, {"stops", stops}, {"replans", wrapper.num_replans() + wrapper_near.num_replans()}};
+                        {"status_ticks", wrapper_status}, {"stops", stops}, {"replans", wrappers.num_replans()}};
   summary["robot_human_contacts"] = contacts.onsets();
   summary["robot_human_contact_s"] = contacts.contact_s();
   summary["seed_proposal"] = proposal ? ProposalJson(*proposal) : nlohmann::json();

@@ -210,17 +210,9 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
       MakeGraspEvaluator(scenario.tracker.evaluator, scenario.tracker.weights_path);
   core::VfasTracker tracker(EpisodeTrackerConfig(scenario, scenario.seed), *evaluator);
   core::GraspStateMachine machine(grasp.config, &gripper);
-  planner::CollisionWorld collision(kinematics, MakeCollisionWorldConfig(scenario));
-  AddStaticScene(scenario, &collision);
-  planner::GoalWrapper wrapper(collision, WrapperConfig(scenario, latency));
-  planner::CollisionWorldConfig near_config = MakeCollisionWorldConfig(scenario);
-  near_config.margin_m = std::min(near_config.margin_m, grasp.final_scene_margin_m);
-  planner::CollisionWorld collision_near(kinematics, near_config);
-  AddStaticScene(scenario, &collision_near);
-  planner::GoalWrapperConfig near_wrapper_config = WrapperConfig(scenario, latency);
-  near_wrapper_config.min_speed_scale = 1.0;
-  planner::GoalWrapper wrapper_near(collision_near, near_wrapper_config);
-  bool near_active = false;
+  LoopWrappers wrappers(kinematics, scenario, latency);
+  AddStaticScene(scenario, &wrappers.world(false));
+  AddStaticScene(scenario, &wrappers.world(true));
   GripperSelfFilter self_filter;
 
   const double control_dt = 1.0 / scenario.replan.planner.control_rate_hz;
@@ -354,10 +346,8 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
       tick.contact = TargetMayTouch(machine.phase(), g.is_grasped) ? planner::TargetContact::kBetweenFingers
                                                                    : planner::TargetContact::kForbidden;
       const bool near = ClosingIn(machine.phase(), g.is_grasped);
-      if (near != near_active) (near ? wrapper_near : wrapper).Reset();
-      near_active = near;
       const auto tick_start = std::chrono::steady_clock::now();
-      const planner::TickResult result = (near ? wrapper_near : wrapper).Tick(T_base_goal, state, control_dt, tick);
+      const planner::TickResult result = wrappers.Tick(near, T_base_goal, state, control_dt, tick);
       control_ms.push_back(MillisecondsSince(tick_start));
       ++wrapper_status[std::string(planner::to_string(result.status))];
       robot.CommandJointPositions(result.q_target);
@@ -433,7 +423,8 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
                      {"control_ticks", ticks},
                      {"control_rate_hz", 1.0 / control_dt},
                      {"tick_ms", Stats(control_ms)},
-                     {"status_ticks", wrapper_status}};
+                     {"status_ticks", wrapper_status},
+                     {"replans", wrappers.num_replans()}};
   summary["robot"] = {{"joints", mirror_robot.arm_joint_names()},
                       {"q", std::vector<double>(state.q.data(), state.q.data() + state.q.size())},
                       {"tcp", PoseJson(tcp())},

@@ -36,6 +36,37 @@ planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const Latency
   return config;
 }
 
+namespace {
+
+planner::CollisionWorldConfig NearWorldConfig(const Scenario& scenario) {
+  planner::CollisionWorldConfig config = MakeCollisionWorldConfig(scenario);
+  config.human_margin_m = std::min(config.human_margin_m, scenario.grasp.final_human_margin_m);
+  config.margin_m = std::min(config.margin_m, scenario.grasp.final_scene_margin_m);
+  return config;
+}
+
+planner::GoalWrapperConfig NearWrapperConfig(const Scenario& scenario, const LatencyModel& latency) {
+  planner::GoalWrapperConfig config = WrapperConfig(scenario, latency);
+  config.min_speed_scale = 1.0;  // near the object by design: the approach speed limits
+  return config;
+}
+
+}  // namespace
+
+LoopWrappers::LoopWrappers(const planner::Kinematics& kinematics, const Scenario& scenario, const LatencyModel& latency)
+    : far_world_(kinematics, MakeCollisionWorldConfig(scenario)),
+      near_world_(kinematics, NearWorldConfig(scenario)),
+      far_(far_world_, WrapperConfig(scenario, latency)),
+      near_(near_world_, NearWrapperConfig(scenario, latency)) {}
+
+planner::TickResult LoopWrappers::Tick(bool near, const Eigen::Isometry3d& T_base_goal,
+                                       const core::JointState& measured, double dt_s,
+                                       const planner::TickOptions& options) {
+  if (near != near_active_) (near ? near_ : far_).Reset();
+  near_active_ = near;
+  return (near ? near_ : far_).Tick(T_base_goal, measured, dt_s, options);
+}
+
 void GripperSelfFilter::Apply(const Eigen::Isometry3d& T_base_tcp, double width_m, core::RgbdFrame* frame) {
   constexpr double kMarginM = 0.006;
   const core::PandaHandGeometry h;

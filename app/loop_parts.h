@@ -15,7 +15,9 @@
 #include "core/grasp_state_machine.h"
 #include "core/rgbd_frame.h"
 #include "core/vfas_tracker.h"
+#include "planner/collision_world.h"
 #include "planner/goal_wrapper.h"
+#include "planner/kinematics.h"
 
 namespace vfas::app {
 
@@ -32,6 +34,33 @@ bool StepsAtControlRate(core::GraspPhase phase);
 /// The goal wrapper of an episode: the scenario's `planner:` settings, made iteration-bounded
 /// (so reproducible) under a fixed latency.
 planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const LatencyModel& latency);
+
+/// The two collision worlds and goal wrappers of a closed loop: the far pair (the planner's
+/// margins; the target an obstacle) until the fingers close in on the target (ClosingIn), then
+/// the near pair (grasp.final_human_margin_m and final_scene_margin_m, no slowdown: near the
+/// object by design; the caller leaves the target out of its world). Switching restarts the
+/// wrapper switched to from the measured state.
+class LoopWrappers final {
+ public:
+  /// `kinematics` must outlive this. Throws what the planner throws on bad configuration.
+  LoopWrappers(const planner::Kinematics& kinematics, const Scenario& scenario, const LatencyModel& latency);
+  LoopWrappers(const LoopWrappers&) = delete;
+  LoopWrappers& operator=(const LoopWrappers&) = delete;
+
+  planner::CollisionWorld& world(bool near) { return near ? near_world_ : far_world_; }
+  const planner::CollisionWorld& world(bool near) const { return near ? near_world_ : far_world_; }
+  /// One tick of the far (near = false) or near wrapper.
+  planner::TickResult Tick(bool near, const Eigen::Isometry3d& T_base_goal, const core::JointState& measured,
+                           double dt_s, const planner::TickOptions& options);
+  int num_replans() const { return far_.num_replans() + near_.num_replans(); }
+
+ private:
+  planner::CollisionWorld far_world_;
+  planner::CollisionWorld near_world_;
+  planner::GoalWrapper far_;
+  planner::GoalWrapper near_;
+  bool near_active_ = false;
+};
 
 /// The robot's own gripper in its wrist camera's view: the open fingers (at the measured width)
 /// and the hand's front, boxes in the TCP frame grown by a margin. A real setup removes them
