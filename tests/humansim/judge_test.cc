@@ -202,6 +202,27 @@ TEST(EpisodeJudgeTest, OpeningTheGripperAfterTheLiftIsADrop) {
   EXPECT_FALSE(judge.result().time_to_success_s.has_value());
 }
 
+TEST(EpisodeJudgeTest, PuttingDownAnObjectHeldShorterThanTheConfirmTimeIsNoDrop) {
+  // the same lift and release as above, but the hold never lasts held_confirm_s: the object
+  // has not counted as held (as a mug the closing fingers tip for a step), so back on the
+  // pedestal it is not a drop
+  GraspRig rig;
+  JudgeConfig config;
+  config.hold_s = 100.0;
+  config.held_confirm_s = 100.0;
+  EpisodeJudge judge(rig.world(), rig.robot(), rig.box(), {rig.pedestal()}, {}, config);
+  rig.Grasp();
+  rig.Lift(0.1, 1.0);
+  rig.world().StepFor(0.2);
+  EXPECT_TRUE(judge.last_observation().held);
+  EXPECT_FALSE(judge.result().object_was_held);
+  rig.robot().gripper().Move(0.08, 0.1);
+  RunUntilDone(rig.world(), judge, 1.0);
+  EXPECT_EQ(judge.outcome(), EpisodeOutcome::kRunning) << judge.result().failure_detail;
+  EXPECT_FALSE(judge.result().object_was_held);
+  EXPECT_TRUE(judge.last_observation().on_support);
+}
+
 TEST(EpisodeJudgeTest, ObjectFallingPastTheSupportsIsADrop) {
   GraspRig rig;
   JudgeConfig config;
