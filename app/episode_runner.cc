@@ -345,14 +345,9 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   const LatencyModel latency = options.latency.value_or(scenario.latency);
   const std::uint64_t seed = options.seed.value_or(scenario.seed);
   const double duration_s = options.duration_s.value_or(scenario.duration_s);
-  if (!(std::isfinite(duration_s) && duration_s > 0.0)) {
-    throw std::invalid_argument("duration must be positive, got " + std::to_string(duration_s));
-  }
+  CheckRunTiming(duration_s, latency);
   if (!scenario.judge) {
     throw std::invalid_argument("`vfas run` needs a `judge` section naming the object to grasp (judge.target)");
-  }
-  if (latency.kind == LatencyModel::Kind::kFixed && !(latency.fixed_s > 0.0)) {
-    throw std::invalid_argument("a fixed latency must be positive, got " + std::to_string(latency.fixed_s) + " s");
   }
   const GraspSpec& grasp = scenario.grasp;
   if (grasp.mode == GraspMode::kHandover && !scenario.human) {

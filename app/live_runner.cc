@@ -65,6 +65,19 @@ struct TrackerOutput {
   double apply_time_s = 0.0;  ///< on the loop's clock: when the result is (or was) due
 };
 
+/// One tracker step on `frame` around `T_base_seed`, the gripper filtered out of it first
+/// (apply_time_s is the caller's to set).
+TrackerOutput StepTracker(core::VfasTracker& tracker, GripperSelfFilter& filter, const ArmSnapshot& arm,
+                          const Eigen::Isometry3d& T_base_seed, core::RgbdFrame frame) {
+  filter.Apply(arm.T_base_tcp, arm.width_m, &frame);
+  const auto start = std::chrono::steady_clock::now();
+  TrackerOutput out;
+  out.result = tracker.Step(frame, T_base_seed);
+  out.wall_ms = MillisecondsSince(start);
+  out.capture_time_s = frame.timestamp_s;
+  return out;
+}
+
 /// The tracker in real time: on its own thread, the newest frame at a time, around the seed
 /// the control loop last set; the newest result waits for the loop to take it.
 class TrackerThread final {
@@ -122,12 +135,7 @@ class TrackerThread final {
           T_base_seed = T_base_seed_;
           arm = arm_;
         }
-        filter_.Apply(arm.T_base_tcp, arm.width_m, &*frame);
-        const auto start = std::chrono::steady_clock::now();
-        TrackerOutput out;
-        out.result = tracker_.Step(*frame, T_base_seed);
-        out.wall_ms = MillisecondsSince(start);
-        out.capture_time_s = frame->timestamp_s;
+        TrackerOutput out = StepTracker(tracker_, filter_, arm, T_base_seed, std::move(*frame));
         out.apply_time_s = clock_.Now();
         std::lock_guard lock(mutex_);
         result_ = std::move(out);
@@ -167,9 +175,6 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   const LiveSpec& live = scenario.backend.live;
   const GraspSpec& grasp = scenario.grasp;
   const double duration_s = options.duration_s.value_or(scenario.duration_s);
-  if (!(std::isfinite(duration_s) && duration_s > 0.0)) {
-    throw std::invalid_argument("duration must be positive, got " + std::to_string(duration_s));
-  }
   const bool handover_init = grasp.mode == GraspMode::kHandover;
   if (!handover_init && !live.T_base_seed) {
     throw std::invalid_argument(
@@ -181,9 +186,7 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   }
   // real time: the tracker's own wall time is the latency; a fixed one is for simulated clocks
   const LatencyModel latency = clock.simulated() ? options.latency.value_or(scenario.latency) : LatencyModel{};
-  if (latency.kind == LatencyModel::Kind::kFixed && !(latency.fixed_s > 0.0)) {
-    throw std::invalid_argument("a fixed latency must be positive, got " + std::to_string(latency.fixed_s) + " s");
-  }
+  CheckRunTiming(duration_s, latency);
 
   // (mirror) the twin following the measured joints: the camera's pose, the TCP, the planner
   twin::TwinScene mirror_scene(scenario.physics, scenario.robot, scenario.table, {});
@@ -234,6 +237,7 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   }
   GraspPhase last_phase = machine.phase();
   std::optional<double> tracking_start_s, machine_end_s, stop_time_s;
+  std::string stop_reason;  // why the robot was stopped (with stop_time_s)
   if (last_phase == GraspPhase::kTracking) tracking_start_s = t_start;
   core::GraspCommand command;
   command.hold = true;
@@ -311,12 +315,8 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
       std::optional<core::RgbdFrame> frame = devices.camera->Next();
       if (frame) watchdog.FrameReceived(frame->timestamp_s);
       if (frame && !pending && machine.phase() != GraspPhase::kDone) {
-        self_filter.Apply(tcp(), gripper.ReadState().width_m, &*frame);
-        const auto start = std::chrono::steady_clock::now();
-        TrackerOutput out;
-        out.result = tracker.Step(*frame, machine.seed());
-        out.wall_ms = MillisecondsSince(start);
-        out.capture_time_s = frame->timestamp_s;
+        TrackerOutput out =
+            StepTracker(tracker, self_filter, {tcp(), gripper.ReadState().width_m}, machine.seed(), std::move(*frame));
         const double latency_s = latency.kind == LatencyModel::Kind::kFixed ? latency.fixed_s : 1e-3 * out.wall_ms;
         out.apply_time_s = t + latency_s;
         pending = std::move(out);
@@ -334,10 +334,10 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
     if (status != hw::WatchdogStatus::kOk || !thread_error.empty()) {
       if (!stop_time_s) {
         stop_time_s = t;
-        spdlog::warn("t = {:.3f} s: stopping the robot: {}", t - t_start,
-                     thread_error.empty() ? watchdog.detail() : "the tracker failed: " + thread_error);
+        stop_reason = thread_error.empty() ? watchdog.detail() : "the tracker failed: " + thread_error;
+        spdlog::warn("t = {:.3f} s: stopping the robot: {}", t - t_start, stop_reason);
       }
-      robot.Stop(thread_error.empty() ? watchdog.detail() : thread_error);
+      robot.Stop(stop_reason);
     } else {
       planner::TickOptions tick;
       tick.hold = command.hold;
@@ -402,7 +402,7 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   summary["wall_s"] = wall_s;
   summary["phases_s"] = phase_s;
   summary["watchdog"] = {{"status", std::string(hw::ToString(watchdog.status()))},
-                         {"detail", thread_error.empty() ? watchdog.detail() : "the tracker failed: " + thread_error},
+                         {"detail", stop_time_s ? stop_reason : watchdog.detail()},
                          {"stop_time_s", time_or_null(stop_time_s)},
                          {"max_frame_age_s", live.watchdog.max_frame_age_s},
                          {"max_tracker_stall_s", live.watchdog.max_tracker_stall_s}};

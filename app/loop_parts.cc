@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 
 #include "app/plan_runner.h"
 #include "core/grasp_crop.h"
@@ -23,6 +25,15 @@ bool TargetMayTouch(core::GraspPhase phase, bool grasped) {
 bool StepsAtControlRate(core::GraspPhase phase) {
   return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
          phase == GraspPhase::kLifting || phase == GraspPhase::kDone;
+}
+
+void CheckRunTiming(double duration_s, const LatencyModel& latency) {
+  if (!(std::isfinite(duration_s) && duration_s > 0.0)) {
+    throw std::invalid_argument("duration must be positive, got " + std::to_string(duration_s));
+  }
+  if (latency.kind == LatencyModel::Kind::kFixed && !(latency.fixed_s > 0.0)) {
+    throw std::invalid_argument("a fixed latency must be positive, got " + std::to_string(latency.fixed_s) + " s");
+  }
 }
 
 planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const LatencyModel& latency) {

@@ -31,6 +31,10 @@ bool TargetMayTouch(core::GraspPhase phase, bool grasped);
 /// The state machine ignores estimates in these phases and steps at the control rate there.
 bool StepsAtControlRate(core::GraspPhase phase);
 
+/// Throws std::invalid_argument unless a run's `duration_s` is finite and positive and a fixed
+/// latency is positive.
+void CheckRunTiming(double duration_s, const LatencyModel& latency);
+
 /// The goal wrapper of an episode: the scenario's `planner:` settings, made iteration-bounded
 /// (so reproducible) under a fixed latency.
 planner::GoalWrapperConfig WrapperConfig(const Scenario& scenario, const LatencyModel& latency);

@@ -565,8 +565,7 @@ void SimRobot::AfterStep(double /*t_s*/) {
   if (gripper_.mode_ == SimGripper::Mode::kGrasp) {
     // stopped by an object, or closed on nothing: fingers pressed against each other jitter
     // faster than the stall speed, but they have nowhere left to go
-    const double width_m = multibody_->getJointPos(fingers_[0]->link) + multibody_->getJointPos(fingers_[1]->link);
-    const bool stopped = std::abs(gripper_.filtered_speed_mps_) < kFingerStallSpeedMps || width_m < kClosedWidthM;
+    const bool stopped = std::abs(gripper_.filtered_speed_mps_) < kFingerStallSpeedMps || FingerWidth() < kClosedWidthM;
     gripper_.stalled_s_ = stopped ? gripper_.stalled_s_ + dt : 0.0;
   }
 }
@@ -601,6 +600,10 @@ const std::string& SimRobot::LinkOfCollider(const btCollisionObject* collider) c
   static const std::string kNone;
   auto it = collider_links_.find(collider);
   return it == collider_links_.end() ? kNone : it->second;
+}
+
+double SimRobot::FingerWidth() const {
+  return multibody_->getJointPos(fingers_[0]->link) + multibody_->getJointPos(fingers_[1]->link);
 }
 
 void SimRobot::SetFingerTargets(double width_m) {
@@ -653,10 +656,7 @@ void SimGripper::Grasp(double speed_mps, double force_n) {
 
 core::GripperState SimGripper::ReadState() const {
   core::GripperState s;
-  const btMultiBody& mb = *robot_->multibody_;
-  const SimRobot::Joint& a = *robot_->fingers_[0];
-  const SimRobot::Joint& b = *robot_->fingers_[1];
-  s.width_m = mb.getJointPos(a.link) + mb.getJointPos(b.link);
+  s.width_m = robot_->FingerWidth();
   if (mode_ == Mode::kMove) {
     s.is_moving = std::abs(s.width_m - target_width_m_) > 5e-4 || filtered_speed_mps_ > kFingerStallSpeedMps;
     return s;

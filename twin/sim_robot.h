@@ -121,6 +121,8 @@ class SimRobot final : public core::RobotPort, public PhysicsListener {
   void UpdateKinematics() const;
   Eigen::Isometry3d T_world_body(int body) const;
   void SetFingerTargets(double width_m);
+  /// Distance between the fingers (the sum of their joint positions), m.
+  double FingerWidth() const;
 
   SimWorld& world_;
   Eigen::Isometry3d T_world_base_;
