@@ -51,6 +51,8 @@ std::unique_ptr<humansim::HumanSim> MakeHuman(const Scenario& scenario, twin::Si
                                  duration_s, DeriveSeed(seed, kHumanSeedStream));
   humansim::HumanSimConfig config;
   config.hand = plan.hand;
+  config.hand.grip_stiffness_npm = scenario.human->grip_stiffness_npm;
+  config.hand.grip_damping_nspm = scenario.human->grip_damping_nspm;
   return std::make_unique<humansim::HumanSim>(world, robot, object, config, plan.grip, plan.Trajectory());
 }
 
@@ -394,6 +396,11 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   PlannerScene planner_scene_near(scenario, scene, &collision_near, false);
   HumanContactCounter contacts(world, robot, scene.human());
   GripperSelfFilter self_filter;
+  // candidates whose gripper would pass through the hand holding the object lose
+  if (scene.human()) {
+    tracker.SetCandidatePenalty(
+        HumanClearancePenalty(collision, scenario.tracker.human_penalty, grasp.config.pregrasp_offset_m));
+  }
 
   std::unique_ptr<EpisodeVideo> video;
   std::unique_ptr<twin::SimWristCamera> video_wrist;  // its own noise: the video never changes the run
@@ -632,7 +639,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                                                                               : planner::TargetContact::kForbidden;
       // (contact mode) -> the wrapper: a switch restarts the other from the measured state
       const bool near = started && ClosingIn(machine.phase(), g.is_grasped);
-      (near ? planner_scene_near : planner_scene).Update();
+      planner_scene.Update();  // also while near: the tracker's candidate penalty reads its human
+      if (near) planner_scene_near.Update();
       const Clock::time_point tick_start = Clock::now();
       const planner::TickResult result =
           wrappers.Tick(near, T_base_goal, robot.ReadState(), control_dt, tick);

@@ -78,6 +78,22 @@ planner::TickResult LoopWrappers::Tick(bool near, const Eigen::Isometry3d& T_bas
   return (near ? near_ : far_).Tick(T_base_goal, measured, dt_s, options);
 }
 
+core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
+                                                          const HumanPenaltySpec& spec, double pregrasp_offset_m) {
+  return [&world, spec, pregrasp_offset_m](const Eigen::Isometry3d& T_base_grasp) {
+    if (spec.weight <= 0.0 || world.human_capsules().empty()) return 0.0;
+    const auto shortfall = [&](double back_m, double needed_m) {
+      const double clearance =
+          world.ToolClearanceToHuman(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -back_m));
+      return std::max(0.0, 1.0 - clearance / needed_m);
+    };
+    const double worst = std::max({shortfall(0.0, spec.grasp_clearance_m),
+                                   shortfall(0.5 * pregrasp_offset_m, spec.grasp_clearance_m),
+                                   shortfall(pregrasp_offset_m, spec.pregrasp_clearance_m)});
+    return spec.weight * worst;
+  };
+}
+
 void GripperSelfFilter::Apply(const Eigen::Isometry3d& T_base_tcp, double width_m, core::RgbdFrame* frame) {
   constexpr double kMarginM = 0.006;
   const core::PandaHandGeometry h;

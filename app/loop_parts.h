@@ -66,6 +66,17 @@ class LoopWrappers final {
   bool near_active_ = false;
 };
 
+/// The tracker's candidate penalty near a person (core::VfasTracker::SetCandidatePenalty): the
+/// gripper's clearance (CollisionWorld::ToolClearanceToHuman) to the human's capsules in `world`
+/// at the grasp and halfway back to its pre-grasp (needed: spec.grasp_clearance_m), and at the
+/// pre-grasp, `pregrasp_offset_m` back along the approach (needed: spec.pregrasp_clearance_m);
+/// the penalty is spec.weight × the largest shortfall, max(0, 1 − clearance / needed). A grasp
+/// through the fingers holding the object, or one whose way in passes them, loses to any
+/// clear one; the planner would stop the arm short of it. `world` must outlive the penalty and
+/// is read when the tracker steps (its human capsules as last set).
+core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
+                                                          const HumanPenaltySpec& spec, double pregrasp_offset_m);
+
 /// The robot's own gripper in its wrist camera's view: the open fingers (at the measured width)
 /// and the hand's front, boxes in the TCP frame grown by a margin. A real setup removes them
 /// the same way, from the gripper's known geometry and its measured width (a self filter);

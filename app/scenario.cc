@@ -412,7 +412,8 @@ TurntableSpec ReadTurntable(const YamlValue& value, std::vector<twin::ObjectConf
 }
 
 HumanSpec ReadHuman(const YamlValue& value, const std::vector<twin::ObjectConfig>& objects) {
-  const YamlMap map(value, {"participant", "object", "toward_human"});
+  const YamlMap map(value, {"participant", "object", "toward_human", "grip_stiffness_npm", "grip_damping_nspm",
+                            "grip_rigid"});
   HumanSpec spec;
   if (const auto v = map.Find("participant")) {
     spec.participant = v->AsString();
@@ -431,6 +432,12 @@ HumanSpec ReadHuman(const YamlValue& value, const std::vector<twin::ObjectConfig
       v->Fail("toward_human needs a horizontal component");
     }
   }
+  const auto rigid = map.Find("grip_rigid");
+  const auto stiffness = map.Find("grip_stiffness_npm");
+  if (rigid && stiffness && rigid->AsBool()) stiffness->Fail("a rigid grip (grip_rigid: true) takes no stiffness");
+  if (stiffness) spec.grip_stiffness_npm = stiffness->AsDouble(Interval::OpenClosed(0.0, 1e5));
+  if (rigid && rigid->AsBool()) spec.grip_stiffness_npm = std::numeric_limits<double>::infinity();
+  if (const auto v = map.Find("grip_damping_nspm")) spec.grip_damping_nspm = v->AsDouble(Interval::Closed(0.0, 1e4));
   return spec;
 }
 
@@ -487,7 +494,8 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
                             "pitch_range_deg", "yaw_range_deg", "growth_factor", "max_scale",
                             "good_score", "noise_copies", "noise_stddev_m", "points_per_crop",
                             "loop_period_s", "max_depth_samples", "motion_radius_m",
-                            "filter_min_cutoff_hz", "filter_beta"});
+                            "filter_min_cutoff_hz", "filter_beta", "human_penalty",
+                            "human_grasp_clearance_m", "human_pregrasp_clearance_m"});
   TrackerSpec spec;
   core::VfasTrackerConfig& c = spec.config;
   const auto evaluator = map.Find("evaluator");
@@ -537,6 +545,13 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   }
   if (const auto v = map.Find("predictor_measurement_m")) {
     spec.predictor_measurement_m = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  }
+  if (const auto v = map.Find("human_penalty")) spec.human_penalty.weight = v->AsDouble(Interval::Closed(0.0, 10.0));
+  if (const auto v = map.Find("human_grasp_clearance_m")) {
+    spec.human_penalty.grasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
+  }
+  if (const auto v = map.Find("human_pregrasp_clearance_m")) {
+    spec.human_penalty.pregrasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
   }
   if (const auto v = map.Find("num_draws")) c.sampler.nominal_draws = v->AsInt(Interval::Closed(1, 1000));
   if (const auto v = map.Find("translation_range_m")) {

@@ -12,6 +12,7 @@
 #include "core/grasp_state_machine.h"
 #include "core/seed_proposer.h"
 #include "core/vfas_tracker.h"
+#include "humansim/human_hand.h"
 #include "humansim/judge.h"
 #include "humansim/turntable.h"
 #include "hw/live_backend.h"
@@ -67,6 +68,10 @@ struct HumanSpec {
   std::string object;               ///< name of an entry of Scenario::objects
   /// Horizontal direction from the gripper to the person, world frame.
   Eigen::Vector3d u_world_human = Eigen::Vector3d::UnitX();
+  /// How the hand yields to the robot's fingers (humansim::HumanHandConfig): spring stiffness
+  /// (infinity: rigid, `grip_rigid: true` in YAML) and damping of the grip.
+  double grip_stiffness_npm = humansim::HumanHandConfig{}.grip_stiffness_npm;
+  double grip_damping_nspm = humansim::HumanHandConfig{}.grip_damping_nspm;
 };
 
 /// Who the judge watches and how.
@@ -120,6 +125,15 @@ enum class PredictorKind {
 };
 
 /// `tracker:`: the VFAS tracker, its evaluator and the motion predictor.
+/// The tracker's candidate penalty near a person (HumanClearancePenalty, app/loop_parts.h):
+/// what the evaluator cannot see in a crop is whether the gripper, at the grasp and on its way
+/// in, stays clear of the hand that holds the object.
+struct HumanPenaltySpec {
+  double weight = 1.0;                 ///< score subtracted at zero clearance (0: off)
+  double grasp_clearance_m = 0.01;     ///< needed at the grasp and halfway to the pre-grasp, m
+  double pregrasp_clearance_m = 0.04;  ///< needed at the pre-grasp, m (the planner's human margin)
+};
+
 struct TrackerSpec {
   /// The paper's method scores with the learned network; the geometric evaluator is the
   /// training-free baseline.
@@ -136,6 +150,8 @@ struct TrackerSpec {
   double predictor_acceleration_mps2 = 1.0;
   /// Kalman: measurement noise of the tracked position, m.
   double predictor_measurement_m = 0.005;
+  /// Applied when the scene has a human (handovers).
+  HumanPenaltySpec human_penalty;
 };
 
 /// Whether an episode starts as a handover or from a seed proposal.

@@ -47,7 +47,8 @@ struct CandidateScore {
   double quality_spread = 0.0;  ///< q_sp = max - min over the k copies
   double translation_m = 0.0;   ///< T
   double rotation_rad = 0.0;    ///< R
-  double score = 0.0;           ///< S
+  double penalty = 0.0;         ///< the tracker's candidate penalty, already subtracted from score
+  double score = 0.0;           ///< S (less any penalty)
   bool empty = false;           ///< the empty-grasp rule applied
 };
 

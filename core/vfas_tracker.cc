@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -112,6 +113,23 @@ DepthWindow ProjectBounds(const CameraIntrinsics& k, const Eigen::Isometry3d& T_
   w.v_end = clamp_to(std::ceil(v_hi) + 1.0, k.height);
   w.depth_min_m = static_cast<float>(in_camera.min().z());
   return w;
+}
+
+// (penalty, candidates) -> scores less the penalty; returns the new best (the first on ties)
+int ApplyPenalty(const VfasTracker::CandidatePenalty& penalty, std::span<const Eigen::Isometry3d> candidates,
+                 std::span<CandidateScore> scores) {
+  int best = 0;
+  for (std::size_t n = 0; n < candidates.size(); ++n) {
+    const double p = penalty(candidates[n]);
+    if (!(std::isfinite(p) && p >= 0.0)) {
+      throw std::runtime_error("VfasTracker::Step: the candidate penalty must be finite and >= 0, got " +
+                               std::to_string(p) + " for candidate " + std::to_string(n));
+    }
+    scores[n].penalty = p;
+    scores[n].score -= p;
+    if (scores[n].score > scores[static_cast<std::size_t>(best)].score) best = static_cast<int>(n);
+  }
+  return best;
 }
 
 }  // namespace
@@ -315,7 +333,8 @@ const VfasStepResult& VfasTracker::Step(const RgbdFrame& frame,
   // (Q, candidates, seed) -> scores -> best -> filtered goal
   stage = Clock::now();
   scores_.resize(candidates_.size());
-  const int best = scorer_.CalcScores(crops_, copy_quality_, candidates_, r.T_base_seed, scores_);
+  int best = scorer_.CalcScores(crops_, copy_quality_, candidates_, r.T_base_seed, scores_);
+  if (penalty_) best = ApplyPenalty(penalty_, candidates_, scores_);
   const CandidateScore& b = scores_[best];
   r.status = TrackerStatus::kOk;
   r.best_index = best;

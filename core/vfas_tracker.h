@@ -10,7 +10,8 @@
 ///   (frame, candidates)           -> scene points: only the depth pixels whose points can fall
 ///                                    in a candidate's crop box, strided to a bounded count
 ///   (scene, candidates)           -> crops (GraspCropper)
-///   (crops)                       -> k noisy copies -> Q (GraspEvaluator) -> S (GraspScorer)
+///   (crops)                       -> k noisy copies -> Q (GraspEvaluator) -> S (GraspScorer),
+///                                    less any candidate penalty (SetCandidatePenalty)
 ///   (best candidate)              -> One Euro filter -> the goal
 ///
 /// The caller feeds the goal back as the next seed (the paper's G_s update), or keeps a fixed
@@ -19,7 +20,9 @@
 /// stepped frame.
 
 #include <cstdint>
+#include <functional>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -151,8 +154,16 @@ class VfasTracker final {
   const VfasStepResult& Step(const RgbdFrame& frame, const Eigen::Isometry3d& T_base_seed);
 
   /// Back to the initial state: nominal region, no previous frame, filter cleared, any
-  /// timestamp accepted next.
+  /// timestamp accepted next. The candidate penalty stays.
   void Reset();
+
+  /// A cost subtracted from each candidate's score before the best is chosen: what the
+  /// evaluator cannot see in a crop, e.g. the gripper at the grasp, or on its way in, coming
+  /// near the hand that holds the object (app/loop_parts.h: HumanClearancePenalty). Called
+  /// once per candidate per Step, from Step's thread; must return a finite value >= 0 (else
+  /// Step throws std::runtime_error naming the candidate and the value). Empty: no penalty.
+  using CandidatePenalty = std::function<double(const Eigen::Isometry3d& T_base_grasp)>;
+  void SetCandidatePenalty(CandidatePenalty penalty) { penalty_ = std::move(penalty); }
 
   double region_scale() const { return sampler_.scale(); }
   const VfasTrackerConfig& config() const { return config_; }
@@ -160,6 +171,7 @@ class VfasTracker final {
  private:
   VfasTrackerConfig config_;
   GraspEvaluator* evaluator_;
+  CandidatePenalty penalty_;
   GraspSampler sampler_;
   GraspCropper cropper_;
   GraspScorer scorer_;

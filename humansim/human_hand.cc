@@ -1,6 +1,7 @@
 #include "humansim/human_hand.h"
 
 #include <BulletDynamics/ConstraintSolver/btFixedConstraint.h>
+#include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <btBulletDynamicsCommon.h>
 
@@ -100,6 +101,12 @@ void CheckConfig(const HumanHandConfig& c) {
     s << "HumanHandConfig: arm lengths and radii must be > 0, got upper arm " << c.upper_arm_length_m
       << " m (radius " << c.upper_arm_radius_m << "), forearm " << c.forearm_length_m << " m (radius "
       << c.forearm_radius_m << ")";
+    throw std::invalid_argument(s.str());
+  }
+  if (!(c.grip_stiffness_npm > 0.0) || !(std::isfinite(c.grip_damping_nspm) && c.grip_damping_nspm >= 0.0)) {
+    std::ostringstream s;
+    s << "HumanHandConfig: grip_stiffness_npm must be > 0 (infinity: rigid) and grip_damping_nspm >= 0, got "
+      << c.grip_stiffness_npm << " N/m and " << c.grip_damping_nspm << " N s/m";
     throw std::invalid_argument(s.str());
   }
   if (!c.p_world_shoulder_m.allFinite()) {
@@ -461,6 +468,7 @@ void HumanHand::SetPose(const Isometry3d& T_world_hand) {
   CheckPose(T_world_hand);
   T_world_hand_ = T_world_hand;
   Place(/*teleport=*/false);
+  UpdateGripRest();
 }
 
 void HumanHand::SetPose(const Isometry3d& T_world_hand, const FingerPosture& posture) {
@@ -472,6 +480,7 @@ void HumanHand::Teleport(const Isometry3d& T_world_hand) {
   CheckPose(T_world_hand);
   T_world_hand_ = T_world_hand;
   Place(/*teleport=*/true);
+  UpdateGripRest();
 }
 
 void HumanHand::Place(bool teleport) {
@@ -541,19 +550,50 @@ void HumanHand::Grasp(twin::SimObject& object, const Grip& grip) {
   object.SetPose(T_world_hand_ * grip.T_hand_object);
   const Isometry3d T_object_com =
       object.T_world_object().inverse() * ToEigen(object.body()->getWorldTransform());
-  grip_constraint_ = std::make_unique<btFixedConstraint>(
-      *bodies_.front()->rigid, *object.body(), ToBullet(Isometry3d(grip.T_hand_object * T_object_com)),
-      btTransform::getIdentity());
+  const btTransform frame_in_hand = ToBullet(Isometry3d(grip.T_hand_object * T_object_com));
+  if (std::isinf(config_.grip_stiffness_npm)) {
+    grip_constraint_ = std::make_unique<btFixedConstraint>(*bodies_.front()->rigid, *object.body(), frame_in_hand,
+                                                           btTransform::getIdentity());
+  } else {
+    // rotation locked, translation free on a spring about the grip (its rest point: where
+    // the object was placed, less the weight's deflection, UpdateGripRest)
+    auto spring = std::make_unique<btGeneric6DofSpring2Constraint>(*bodies_.front()->rigid, *object.body(),
+                                                                   frame_in_hand, btTransform::getIdentity());
+    spring->setLinearLowerLimit(btVector3(1.0, 1.0, 1.0));  // lower > upper: free
+    spring->setLinearUpperLimit(btVector3(-1.0, -1.0, -1.0));
+    spring->setAngularLowerLimit(btVector3(0.0, 0.0, 0.0));
+    spring->setAngularUpperLimit(btVector3(0.0, 0.0, 0.0));
+    for (int axis = 0; axis < 3; ++axis) {
+      spring->enableSpring(axis, true);
+      spring->setStiffness(axis, config_.grip_stiffness_npm, /*limitIfNeeded=*/false);
+      spring->setDamping(axis, config_.grip_damping_nspm, /*limitIfNeeded=*/false);
+    }
+    grip_spring_ = spring.get();
+    grip_constraint_ = std::move(spring);
+  }
   world_.bullet().addConstraint(grip_constraint_.get(), /*disableCollisionsBetweenLinkedBodies=*/false);
   held_ = &object;
   T_hand_object_ = grip.T_hand_object;
   SetIgnoreHeld(true);
+  UpdateGripRest();
+}
+
+void HumanHand::UpdateGripRest() {
+  if (!grip_spring_ || !held_) return;
+  btTransform T_world_palm;
+  bodies_.front()->motion_state->getWorldTransform(T_world_palm);
+  const btMatrix3x3 R_world_frame = T_world_palm.getBasis() * grip_spring_->getFrameOffsetA().getBasis();
+  const btVector3 weight_n = world_.bullet().getGravity() * held_->body()->getMass();
+  // at rest the spring holds the weight: k (rest - x) = -weight in the spring's frame, x = 0
+  const btVector3 rest_m = R_world_frame.transpose() * (-weight_n / btScalar(config_.grip_stiffness_npm));
+  for (int axis = 0; axis < 3; ++axis) grip_spring_->setEquilibriumPoint(axis, rest_m[axis]);
 }
 
 void HumanHand::Release() {
   if (!held_) return;
   world_.bullet().removeConstraint(grip_constraint_.get());
   grip_constraint_.reset();
+  grip_spring_ = nullptr;
   SetIgnoreHeld(false);
   held_ = nullptr;
 }

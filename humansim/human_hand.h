@@ -28,6 +28,7 @@ class btCollisionShape;
 class btDefaultMotionState;
 class btRigidBody;
 class btTypedConstraint;
+class btGeneric6DofSpring2Constraint;
 
 namespace vfas::humansim {
 
@@ -79,6 +80,14 @@ struct HumanHandConfig {
   Eigen::Vector3d elbow_direction_world = -Eigen::Vector3d::UnitZ();
   twin::Rgba skin_color = {0.87f, 0.67f, 0.54f, 1.0f};
   double friction = 1.0;  ///< of the skin, Bullet friction coefficient
+  /// The grip's give: a held object is tied to the hand by a linear spring (its rotation is
+  /// held rigidly), as a person's hand and arm yield when the robot's fingers press the object
+  /// off-centre (arm endpoint stiffness is of the order of several hundred N/m). Infinity: a
+  /// rigid grip. The Franka Hand's fingers are coupled, so on a rigidly held object that sits
+  /// a few millimetres off the gripper's centre only one finger ever touches. N/m, > 0.
+  double grip_stiffness_npm = 1000.0;
+  /// Damping of that spring, N·s/m, >= 0 (about critical for a 0.2 kg object at 1000 N/m).
+  double grip_damping_nspm = 30.0;
 };
 
 /// How an object sits in the hand.
@@ -176,6 +185,9 @@ class HumanHand final {
   // (hand pose, posture) -> body poses; `teleport` also zeroes the bodies' velocities
   void Place(bool teleport);
   void SetIgnoreHeld(bool ignore);
+  // the compliant grip's rest point, shifted so that the held object's weight does not sag it
+  // (the person carries the weight; the spring is what yields to the robot)
+  void UpdateGripRest();
 
   twin::SimWorld& world_;
   HumanHandConfig config_;
@@ -192,6 +204,7 @@ class HumanHand final {
   twin::SimObject* held_ = nullptr;
   Eigen::Isometry3d T_hand_object_ = Eigen::Isometry3d::Identity();  // of the held object
   std::unique_ptr<btTypedConstraint> grip_constraint_;
+  btGeneric6DofSpring2Constraint* grip_spring_ = nullptr;  // grip_constraint_ when compliant
 };
 
 }  // namespace vfas::humansim

@@ -280,8 +280,31 @@ CollisionWorld::CollisionWorld(const Kinematics& kinematics, const CollisionWorl
       sweep_radius_m_[j] = std::max(sweep_radius_m_[j], reach);
     }
   }
+  // (capsules on links fixed to the tip) -> the tool's rigid body in the tip frame
+  const int tip = static_cast<int>(kinematics.link_names().size()) - 1;
+  const Eigen::Isometry3d T_tip_base = zero_links[tip].inverse();
+  for (const RobotPart& part : parts) {
+    if (n > 0 && part.link < child_link[n - 1]) continue;
+    if (part.region == RobotRegion::kTargetPalm) continue;
+    const Eigen::Isometry3d T_tip_link = T_tip_base * zero_links[part.link];
+    tool_capsules_.push_back({T_tip_link * part.c0, T_tip_link * part.c1, part.radius});
+  }
   scratch_->collision_request.num_max_contacts = 1;
   scratch_->collision_request.enable_contact = false;
+}
+
+double CollisionWorld::ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool) const {
+  CheckRigid(T_base_tool, "CollisionWorld::ToolClearanceToHuman: T_base_tool");
+  double clearance = std::numeric_limits<double>::infinity();
+  for (const Capsule& tool : tool_capsules_) {
+    const Eigen::Vector3d a = T_base_tool * tool.p0_m;
+    const Eigen::Vector3d b = T_base_tool * tool.p1_m;
+    for (const EnvCapsule& h : scene_->human) {
+      const double d = std::sqrt(SegmentSegmentDistanceSquared(a, b, h.a, h.b)) - tool.radius_m - h.radius;
+      clearance = std::min(clearance, std::max(0.0, d));
+    }
+  }
+  return clearance;
 }
 
 CollisionWorld::~CollisionWorld() = default;

@@ -165,6 +165,16 @@ class CollisionWorld final {
                                     TargetContact contact = TargetContact::kForbidden,
                                     double max_distance_m = std::numeric_limits<double>::infinity()) const;
 
+  /// Surface distance from the tool's rigid body, placed with the tool frame (the Kinematics'
+  /// tip) at `T_base_tool`, to the nearest human capsule, m; 0 when they overlap, infinity
+  /// without a human. The tool's rigid body is every robot capsule on a link fixed to the tip
+  /// (beyond the last movable joint: for the Panda link7, the hand's housing, the finger
+  /// envelope and the wrist camera; not kTargetPalm), without margin. No inverse kinematics:
+  /// it scores grasp candidates (is the gripper at this grasp, or at its pre-grasp, clear of
+  /// the hand holding the object?) in microseconds. Throws std::invalid_argument on a
+  /// non-rigid or non-finite pose.
+  double ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool) const;
+
   /// The robot's capsules at `q` (no margin), in config().robot order.
   std::vector<Capsule> RobotCapsulesAt(const Eigen::Ref<const Eigen::VectorXd>& q) const;
 
@@ -187,6 +197,8 @@ class CollisionWorld final {
   CollisionWorldConfig config_;
   std::optional<int> target_id_;
   Eigen::VectorXd sweep_radius_m_;
+  // the tool's rigid body: capsule end points in the tool (tip) frame
+  std::vector<Capsule> tool_capsules_;
   std::unique_ptr<Scene> scene_;
   std::unique_ptr<Scratch> scratch_;
 };

@@ -1,5 +1,7 @@
 // The humansim sections of a scenario: turntable, human, judge.
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "app/scenario.h"
@@ -29,6 +31,29 @@ TEST(ScenarioSectionsTest, BadSectionsNameLineAndKey) {
   ExpectError(kCan + "turntable: {direction: sideways}\n", "turntable.direction", "unknown direction 'sideways'");
   ExpectError(kCan + "turntable: {goal_deg: [120, 60]}\n", "turntable.goal_deg", "min must not exceed max");
   ExpectError(kCan + "human: {object: can, toward_human: [0, 0, 1]}\n", "human.toward_human", "horizontal");
+  ExpectError(kCan + "human: {object: can, grip_stiffness_npm: 0}\n", "human.grip_stiffness_npm", "out of range (0, 100000]");
+  ExpectError(kCan + "human: {object: can, grip_rigid: true, grip_stiffness_npm: 500}\n", "human.grip_stiffness_npm",
+              "a rigid grip (grip_rigid: true) takes no stiffness");
+  ExpectError(kCan + "tracker: {evaluator: geometric, human_penalty: -1}\n", "tracker.human_penalty", "out of range [0, 10]");
+  ExpectError(kCan + "tracker: {evaluator: geometric, human_grasp_clearance_m: 0}\n", "tracker.human_grasp_clearance_m",
+              "out of range (0, 0.5]");
+}
+
+TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
+  const Scenario defaults = LoadScenarioFromString(kCan + "human: {object: can}\ntracker: {evaluator: geometric}\n", "d.yaml");
+  EXPECT_DOUBLE_EQ(defaults.human->grip_stiffness_npm, 1000.0);
+  EXPECT_DOUBLE_EQ(defaults.human->grip_damping_nspm, 30.0);
+  EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.weight, 1.0);
+  EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.grasp_clearance_m, 0.01);
+  EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.pregrasp_clearance_m, 0.04);
+  const Scenario rigid = LoadScenarioFromString(
+      kCan + "human: {object: can, grip_rigid: true, grip_damping_nspm: 5}\n"
+             "tracker: {evaluator: geometric, human_penalty: 0, human_pregrasp_clearance_m: 0.06}\n",
+      "r.yaml");
+  EXPECT_TRUE(std::isinf(rigid.human->grip_stiffness_npm));
+  EXPECT_DOUBLE_EQ(rigid.human->grip_damping_nspm, 5.0);
+  EXPECT_DOUBLE_EQ(rigid.tracker.human_penalty.weight, 0.0);
+  EXPECT_DOUBLE_EQ(rigid.tracker.human_penalty.pregrasp_clearance_m, 0.06);
 }
 
 TEST(ScenarioSectionsTest, TurntableSeedsDifferAcrossScenarioSeeds) {

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -228,6 +229,51 @@ TEST(VfasTrackerTest, ResultDescribesTheStep) {
   EXPECT_TRUE(e.T_base_grasp.isApprox(r.T_base_grasp));
   EXPECT_DOUBLE_EQ(e.score, r.score);
   EXPECT_DOUBLE_EQ(e.timestamp_s, 1.5);
+}
+
+TEST(VfasTrackerTest, CandidatePenaltyIsSubtractedBeforeTheBestIsChosen) {
+  const TabletopScene scene;
+  const RgbdFrame frame = scene.Render(TabletopScene::CameraAtPreGrasp(scene.T_base_best), 0.0);
+  const Isometry3d seed = OffsetSeed(scene.T_base_best, 7);
+  GeometricEvaluator evaluator_a, evaluator_b;
+  VfasTracker plain(StaticConfig(), evaluator_a), penalised(StaticConfig(), evaluator_b);
+  const VfasStepResult a = plain.Step(frame, seed);  // a copy: the next Step reuses the result
+  ASSERT_TRUE(a.valid());
+  const Vector3d unpenalised_best = a.T_base_grasp_raw.translation();
+  // the winner without a penalty (say, through the hand holding the object) costs 2
+  penalised.SetCandidatePenalty([&](const Isometry3d& T) {
+    return (T.translation() - unpenalised_best).norm() < 1e-9 ? 2.0 : 0.0;
+  });
+  const VfasStepResult& b = penalised.Step(frame, seed);
+  ASSERT_TRUE(b.valid());
+  ASSERT_EQ(b.candidates.size(), a.candidates.size());
+  EXPECT_NE(b.best_index, a.best_index);
+  for (std::size_t n = 0; n < a.candidates.size(); ++n) {
+    const double expected_penalty = static_cast<int>(n) == a.best_index ? 2.0 : 0.0;
+    EXPECT_DOUBLE_EQ(b.candidates[n].score.penalty, expected_penalty) << "candidate " << n;
+    EXPECT_DOUBLE_EQ(b.candidates[n].score.score, a.candidates[n].score.score - expected_penalty);
+    EXPECT_LE(b.candidates[n].score.score, b.score);
+  }
+  // the runner-up wins
+  double runner_up = -std::numeric_limits<double>::infinity();
+  for (std::size_t n = 0; n < a.candidates.size(); ++n) {
+    if (static_cast<int>(n) != a.best_index) runner_up = std::max(runner_up, a.candidates[n].score.score);
+  }
+  EXPECT_DOUBLE_EQ(b.score, runner_up);
+
+  // a penalty that is not a finite non-negative number is an error naming the candidate
+  VfasTracker broken(StaticConfig(), evaluator_a);
+  broken.SetCandidatePenalty([](const Isometry3d&) { return std::nan(""); });
+  try {
+    broken.Step(frame, seed);
+    FAIL() << "a NaN penalty was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("candidate penalty must be finite and >= 0, got nan for candidate 0"),
+              std::string::npos)
+        << e.what();
+  }
+  broken.SetCandidatePenalty([](const Isometry3d&) { return -0.5; });
+  EXPECT_THROW(broken.Step(WithTimestamp(frame, 0.05), seed), std::runtime_error);
 }
 
 TEST(VfasTrackerTest, SameSeedSameResults) {

@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "humansim/hand_script.h"
 #include "twin/bullet_conversions.h"
@@ -255,7 +257,9 @@ TEST(HumanHandTest, AHeldObjectMovesWithTheHandAndDoesNotFall) {
     worst_rad =
         std::max(worst_rad, Eigen::AngleAxisd(expected.rotation().transpose() * actual.rotation()).angle());
   }
-  EXPECT_LT(worst_m, 0.002);
+  // the grip's spring (1000 N/m) lags the hand's accelerations by m a / k: millimetres; its
+  // rotation is rigid
+  EXPECT_LT(worst_m, 0.004);
   EXPECT_LT(worst_rad, 0.01);
   EXPECT_THROW(hand.Grasp(mustard, grip), std::logic_error);
 }
@@ -286,6 +290,44 @@ TEST(HumanHandTest, ALetGoObjectRestsOnThePalmAgainAndFallsWhenItLeaves) {
   EXPECT_LT(bowl.T_world_object().translation().z(), z_rest - 0.15);
 }
 
+// Pushes the held object with `force_n` (world frame) for `push_s`, then lets it go for
+// `settle_s`; returns its largest displacement from the grip during the push and its offset at
+// the end.
+std::pair<double, double> PushHeldObject(const HumanHandConfig& config, const Vector3d& force_n, double push_s,
+                                         double settle_s) {
+  twin::SimWorld world({});
+  twin::SimObject& box = world.AddObject("box", twin::MakeCatalogObject("small_box"), Isometry3d::Identity());
+  const Grip grip = ComputeGrip(config, box.model(), kStandingOnFingers);
+  HumanHand hand(world, config, Pose(kPalmFacingMinusX, Vector3d(0.6, 0.0, 0.35)));
+  hand.Grasp(box, grip);
+  const Isometry3d T_world_grip = hand.T_world_hand() * grip.T_hand_object;
+  double worst_m = 0.0;
+  while (world.time_s() < push_s + settle_s) {
+    if (world.time_s() < push_s) box.body()->applyCentralForce(btVector3(force_n.x(), force_n.y(), force_n.z()));
+    world.Step();
+    const double offset = (box.T_world_object().translation() - T_world_grip.translation()).norm();
+    if (world.time_s() <= push_s) worst_m = std::max(worst_m, offset);
+  }
+  return {worst_m, (box.T_world_object().translation() - T_world_grip.translation()).norm()};
+}
+
+TEST(HumanHandTest, ACompliantGripYieldsToTheFingersAndSpringsBack) {
+  HumanHandConfig config = Hand(Handedness::kRight);
+  ASSERT_DOUBLE_EQ(config.grip_stiffness_npm, 1000.0);
+  // held still under its own weight: it does not sag (the person carries the weight)
+  const auto [still_m, rest_m] = PushHeldObject(config, Vector3d::Zero(), 0.5, 0.0);
+  EXPECT_LT(still_m, 0.001);
+  // a finger pressing sideways with 15 N: 15 N / 1000 N/m = 1.5 cm of give, then back
+  const auto [pushed_m, back_m] = PushHeldObject(config, Vector3d(0.0, 15.0, 0.0), 1.0, 1.0);
+  EXPECT_NEAR(pushed_m, 0.015, 0.003);
+  EXPECT_LT(back_m, 0.002);
+  // a rigid grip does not give
+  config.grip_stiffness_npm = std::numeric_limits<double>::infinity();
+  const auto [rigid_m, rigid_back_m] = PushHeldObject(config, Vector3d(0.0, 15.0, 0.0), 1.0, 0.2);
+  EXPECT_LT(rigid_m, 0.002);
+  EXPECT_LT(rigid_back_m, 0.002);
+}
+
 TEST(HumanHandTest, RejectsBadConfigurations) {
   twin::SimWorld world({});
   HumanHandConfig config = Hand(Handedness::kRight);
@@ -296,6 +338,17 @@ TEST(HumanHandTest, RejectsBadConfigurations) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("hand_scale"), std::string::npos) << e.what();
   }
+  config = Hand(Handedness::kRight);
+  config.grip_stiffness_npm = 0.0;
+  try {
+    HumanHand hand(world, config, Isometry3d::Identity());
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("grip_stiffness_npm must be > 0"), std::string::npos) << e.what();
+  }
+  config = Hand(Handedness::kRight);
+  config.grip_damping_nspm = -1.0;
+  EXPECT_THROW(HumanHand(world, config, Isometry3d::Identity()), std::invalid_argument);
   config = Hand(Handedness::kRight);
   config.forearm_length_m = 0.0;
   EXPECT_THROW(HumanHand(world, config, Isometry3d::Identity()), std::invalid_argument);

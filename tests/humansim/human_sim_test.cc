@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -164,9 +165,12 @@ TEST(HumanSimTest, ClosingBothFingersOnTheHeldObjectReleasesItAfterOneTenthOfASe
   }
 }
 
-TEST(HumanSimTest, OneFingerTouchingDoesNotRelease) {
-  // the box 2.4 cm off the gripper's centre line: only one finger reaches it
-  HandoverRig rig(0.024);
+TEST(HumanSimTest, OneFingerTouchingARigidlyHeldBoxDoesNotRelease) {
+  // the box 2.4 cm off the gripper's centre line, held rigidly: only one finger reaches it
+  // (the Franka Hand's fingers are coupled)
+  HumanSimConfig config;
+  config.hand.grip_stiffness_npm = std::numeric_limits<double>::infinity();
+  HandoverRig rig(0.024, config);
   rig.world().StepFor(0.2);
   rig.robot().gripper().Grasp(0.1, 40.0);
   double one_finger_s = 0.0;
@@ -180,6 +184,19 @@ TEST(HumanSimTest, OneFingerTouchingDoesNotRelease) {
   EXPECT_GT(one_finger_s, 0.8) << "one finger pressed on the box";
   EXPECT_FALSE(rig.human().released());
   EXPECT_TRUE(rig.human().gripping());
+}
+
+TEST(HumanSimTest, ACompliantGripYieldsToTheFirstFingerUntilBothHoldTheBox) {
+  // the same box 2.4 cm off-centre in the default, compliant grip: the first finger pushes it
+  // over onto the second (40 N against 1000 N/m), both hold it, the person lets go
+  HandoverRig rig(0.024);
+  rig.world().StepFor(0.2);
+  rig.robot().gripper().Grasp(0.1, 40.0);
+  while (!rig.human().released() && rig.world().time_s() < 2.0) rig.world().Step();
+  ASSERT_TRUE(rig.human().released());
+  rig.world().StepFor(1.0);
+  EXPECT_TRUE(rig.robot().gripper().ReadState().is_grasped);
+  EXPECT_FALSE(rig.HumanTouchesRobot());
 }
 
 TEST(HumanSimTest, OtherRobotContactReleasesOnlyWhenConfiguredTo) {

@@ -141,7 +141,7 @@ TEST(ParticipantTest, APlanPlaysInPhysicsWithTheObjectHeldAndClearOfTheRobot) {
         touched_robot |= !scene.world().Contacts(h, r).empty();
     }
   }
-  EXPECT_LT(worst_m, 0.002);
+  EXPECT_LT(worst_m, 0.004);  // the compliant grip lags the hand's accelerations (m a / k)
   EXPECT_FALSE(touched_robot);
   EXPECT_TRUE(human.gripping());
 }

@@ -4,6 +4,7 @@
 // independent reference, straight-motion checks, and input validation.
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -164,6 +165,50 @@ TEST_F(CollisionWorldTest, HumanCapsulesAreReplacedEachTick) {
   world.SetHumanCapsules({});
   EXPECT_TRUE(world.IsValid(PandaReady()));
   EXPECT_TRUE(world.human_capsules().empty());
+}
+
+TEST_F(CollisionWorldTest, ToolClearanceToHumanPlacesTheHandAtAPoseWithoutIk) {
+  CollisionWorld world(kinematics_);
+  const Eigen::Isometry3d T_tool = Eigen::Translation3d(0.5, 0.1, 0.3) *
+                                   Eigen::AngleAxisd(2.5, Eigen::Vector3d(0.3, 1.0, 0.2).normalized());
+  EXPECT_TRUE(std::isinf(world.ToolClearanceToHuman(T_tool)));  // no human
+  // a 1 cm sphere 5 cm ahead of the TCP: the finger envelope's axis is 3.4 mm behind the TCP
+  // (hand z 0.10 vs 0.1034), its radius 2 cm
+  const Eigen::Vector3d ahead = T_tool * Eigen::Vector3d(0.0, 0.0, 0.05);
+  const Capsule sphere{ahead, ahead, 0.01};
+  world.SetHumanCapsules(std::span(&sphere, 1));
+  EXPECT_NEAR(world.ToolClearanceToHuman(T_tool), 0.0534 - 0.02 - 0.01, 1e-9);
+  // inside the finger envelope: zero, not negative
+  const Eigen::Vector3d at_tcp = T_tool.translation();
+  const Capsule inside{at_tcp, at_tcp, 0.01};
+  world.SetHumanCapsules(std::span(&inside, 1));
+  EXPECT_EQ(world.ToolClearanceToHuman(T_tool), 0.0);
+
+  // the same as placing the whole robot by FK and measuring its tool-fixed capsules (link7,
+  // the hand's housing, finger envelope and camera) against random human capsules
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  const Eigen::VectorXd q = PandaReady();
+  const Eigen::Isometry3d T_ready = kinematics_.ForwardKinematics(q);
+  const std::vector<Capsule> placed = world.RobotCapsulesAt(q);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d c = T_ready.translation() + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Capsule human{c, c + Eigen::Vector3d(u(rng), u(rng), u(rng)), 0.01 + 0.02 * std::abs(u(rng))};
+    world.SetHumanCapsules(std::span(&human, 1));
+    double expected = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < placed.size(); ++k) {
+      const RobotCapsule& part = world.config().robot[k];
+      if (part.link != "panda_link7" && part.link != "panda_hand") continue;
+      if (part.region == RobotRegion::kTargetPalm) continue;
+      const double d = std::sqrt(SegmentSegmentDistanceSquared(placed[k].p0_m, placed[k].p1_m, human.p0_m, human.p1_m)) -
+                       placed[k].radius_m - human.radius_m;
+      expected = std::min(expected, std::max(0.0, d));
+    }
+    EXPECT_NEAR(world.ToolClearanceToHuman(T_ready), expected, 1e-9) << "trial " << trial;
+  }
+  Eigen::Isometry3d bad = T_tool;
+  bad.translation().x() = std::nan("");
+  EXPECT_THROW(world.ToolClearanceToHuman(bad), std::invalid_argument);
 }
 
 TEST_F(CollisionWorldTest, TargetMayEnterBetweenTheFingersOnlyWhenAllowed) {

@@ -1,0 +1,82 @@
+// app/loop_parts: the tracker's candidate penalty near a person (HumanClearancePenalty), on a
+// planner collision world with a human capsule placed at known distances from the gripper.
+
+#include <span>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "app/loop_parts.h"
+#include "planner/collision_world.h"
+#include "planner/kinematics.h"
+
+namespace vfas::app {
+namespace {
+
+constexpr double kPreGraspOffsetM = 0.08;
+
+// A grasp approaching along world +x (its z), fingers closing along world y.
+Eigen::Isometry3d Grasp() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() << 0, 0, 1,  //
+      0, 1, 0,            //
+      -1, 0, 0;
+  T.translation() = Eigen::Vector3d(0.5, 0.0, 0.3);
+  return T;
+}
+
+class HumanClearancePenaltyTest : public ::testing::Test {
+ protected:
+  // a 1 cm sphere at `p` (base frame) is the whole human
+  void PutHumanAt(const Eigen::Vector3d& p) {
+    const planner::Capsule sphere{p, p, 0.01};
+    world_.SetHumanCapsules(std::span(&sphere, 1));
+  }
+  planner::Kinematics kinematics_;
+  planner::CollisionWorld world_{kinematics_};
+};
+
+TEST_F(HumanClearancePenaltyTest, ScalesWithTheShortfallAtTheGraspAndThePreGrasp) {
+  const HumanPenaltySpec spec;  // weight 1, 1 cm at the grasp, 4 cm at the pre-grasp
+  const auto penalty = HumanClearancePenalty(world_, spec, kPreGraspOffsetM);
+  const Eigen::Isometry3d T = Grasp();
+  EXPECT_EQ(penalty(T), 0.0) << "no human";
+
+  // far to the side: nothing
+  PutHumanAt(T.translation() + Eigen::Vector3d(0.0, 0.0, 0.5));
+  EXPECT_EQ(penalty(T), 0.0);
+  // at the grasp, between the fingers: the whole weight
+  PutHumanAt(T.translation());
+  EXPECT_DOUBLE_EQ(penalty(T), 1.0);
+  // 5 cm beyond the TCP along the approach: the finger envelope (its axis 3.4 mm behind the
+  // TCP, radius 2 cm) is 2.34 cm clear at the grasp, and farther at the pre-grasp
+  PutHumanAt(T * Eigen::Vector3d(0.0, 0.0, 0.05));
+  EXPECT_EQ(penalty(T), 0.0);
+  // 3.5 cm beyond: the envelope is 0.0384 - 0.03 = 8.4 mm clear at the grasp, where 1 cm is
+  // needed (halfway back and at the pre-grasp it is clear by far)
+  PutHumanAt(T * Eigen::Vector3d(0.0, 0.0, 0.035));
+  EXPECT_NEAR(penalty(T), 1.0 - 0.0084 / 0.01, 1e-9);
+}
+
+TEST_F(HumanClearancePenaltyTest, ThePreGraspNeedsTheWiderClearance) {
+  HumanPenaltySpec spec;
+  spec.weight = 2.0;
+  const auto penalty = HumanClearancePenalty(world_, spec, kPreGraspOffsetM);
+  const Eigen::Isometry3d T = Grasp();
+  const Eigen::Isometry3d T_pre = T * Eigen::Translation3d(0.0, 0.0, -kPreGraspOffsetM);
+  // beside the pre-grasp's finger envelope along the closing axis (y; the envelope reaches
+  // 5 + 2 cm): 3 cm clear of it, and more than 1 cm clear of the gripper at the grasp and
+  // halfway there
+  PutHumanAt(T_pre * Eigen::Vector3d(0.0, 0.07 + 0.03 + 0.01, -0.0034));
+  const double clearance = world_.ToolClearanceToHuman(T_pre);
+  ASSERT_NEAR(clearance, 0.03, 1e-9);
+  ASSERT_GT(world_.ToolClearanceToHuman(T), 0.01);
+  ASSERT_GT(world_.ToolClearanceToHuman(T * Eigen::Translation3d(0.0, 0.0, -0.5 * kPreGraspOffsetM)), 0.01);
+  EXPECT_NEAR(penalty(T), 2.0 * (1.0 - clearance / 0.04), 1e-9);
+  // weight 0: off
+  spec.weight = 0.0;
+  EXPECT_EQ(HumanClearancePenalty(world_, spec, kPreGraspOffsetM)(T), 0.0);
+}
+
+}  // namespace
+}  // namespace vfas::app
