@@ -8,7 +8,7 @@
 # reproducible run). docs/scenario.md describes every section.
 name: demo_handover
 seed: 1
-duration_s: 15.0
+duration_s: 20.0
 
 robot:
   # waiting pose: the gripper tilted 45 degrees down towards the person, TCP 0.4 m above the table

@@ -22,3 +22,9 @@ human:
 judge:
   target: mustard
   timeout_s: 20.0                 # the paper: a grasp within 20 s of tracking start
+
+grasp:
+  # The paper's 0.85 for "tracked at the pre-grasp" was set on its network's scores; ours scatter
+  # over 0.5-0.9 from frame to frame at a good pre-grasp, so five in a row above 0.85 rarely
+  # happen (demo_handover.yaml keeps the same 0.6).
+  reached_min_score: 0.6

@@ -47,8 +47,10 @@ class RecordReplayCliTest : public ::testing::Test {
 
 TEST_F(RecordReplayCliTest, TheReplayOfARecordedHandoverGivesTheRunsTrackerOutput) {
   const fs::path rec = dir_ / "rec";
-  const Result live = RunVfas("run " + kDemo + " --latency fixed:50ms --record " + rec.string() + " --json " +
-                              (dir_ / "live.json").string());
+  // the candidate penalty near the person reads the twin's human model, which a recording does
+  // not hold: off in the run, so that the replay can give the same output
+  const Result live = RunVfas("run " + kDemo + " --latency fixed:50ms --set tracker.human_penalty=0 --record " +
+                              rec.string() + " --json " + (dir_ / "live.json").string());
   ASSERT_EQ(live.exit_code, 0) << live.output;
   for (const char* file : {"camera.yaml", "rgb.txt", "depth.txt", "camera_poses.txt", "joint_states.csv",
                            "tracker_seeds.txt"}) {
@@ -58,7 +60,7 @@ TEST_F(RecordReplayCliTest, TheReplayOfARecordedHandoverGivesTheRunsTrackerOutpu
   ASSERT_EQ(run["outcome"], "success") << live.output;
 
   // every frame, as fast as the tracker takes them (at the recorded rate a loaded machine drops frames)
-  const Result replay = RunVfas("run " + kDemo + " --set backend=replay --set replay.path=" + rec.string() +
+  const Result replay = RunVfas("run " + kDemo + " --set tracker.human_penalty=0 --set backend=replay --set replay.path=" + rec.string() +
                                 " --set replay.rate=fast --json " + (dir_ / "replay.json").string());
   ASSERT_EQ(replay.exit_code, 0) << replay.output;
   EXPECT_TRUE(Contains(replay.output, "replay of")) << replay.output;
