@@ -35,6 +35,13 @@ constexpr double kGraspSettleS = 0.05;
 constexpr double kClosedWidthM = 0.003;  // fingers this close are closed on nothing (they stop ~1.5 mm apart)
 constexpr double kFingerSpeedFilterS = 0.02;
 constexpr double kFingerFriction = 1.2;
+// Torsional friction of a finger pad, m. Bullet combines it as this times the other body's
+// friction (plus the reverse) into the torque about the contact normal per newton of normal
+// force: 0.012 m on a 0.6-friction object, what a flat patch of radius a = 2.5 cm gives at
+// μ 0.72 ((2/3) μ a), a little more than the Franka fingertip's 2 cm pad. With Bullet's point
+// contacts alone (0.002) a bottle grasped 8 cm off its centre swung down about the closing
+// axis as soon as the person let go (tests/twin/sim_robot_test.cc).
+constexpr double kFingerSpinningFriction = 0.02;
 constexpr double kLinkFriction = 0.5;
 
 Eigen::Isometry3d ToEigen(const urdf::Pose& p) {
@@ -410,7 +417,7 @@ void SimRobot::Load(const RobotConfig& config) {
     const bool is_finger = body == finger_links[0] || body == finger_links[1];
     collider->setFriction(is_finger ? kFingerFriction : kLinkFriction);
     collider->setRollingFriction(is_finger ? 0.001 : 0.0);
-    collider->setSpinningFriction(is_finger ? 0.002 : 0.0);
+    collider->setSpinningFriction(is_finger ? kFingerSpinningFriction : 0.0);
     // the fixed base never needs to touch the static scene
     const int mask = (body == -1 ? 0 : kGroupStatic) | kGroupObject | kGroupHuman;
     bw.addCollisionObject(collider.get(), kGroupRobot, mask);

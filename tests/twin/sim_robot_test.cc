@@ -2,6 +2,8 @@
 
 #include <random>
 
+#include <algorithm>
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include "tests/twin/panda_test_util.h"
@@ -197,6 +199,59 @@ TEST(SimRobotTest, GripperClosesOnABoxHoldsItThroughALiftAndDropsItWhenOpened) {
   world.StepFor(1.0);
   EXPECT_LT(object.T_world_object().translation().z(), z_rest + 0.02);
   EXPECT_FALSE(robot.gripper().ReadState().is_grasped);
+}
+
+TEST(SimRobotTest, FingerPadsHoldABottleGraspedOffItsCentreLevel) {
+  // a 0.5 kg bottle (r 3 cm, 20 cm long) lying across the fingers' approach, grasped 8 cm from
+  // its centre: lifted, its weight turns it about the closing axis with 0.39 N m, which only the
+  // pads' torsional friction resists (a point contact has none)
+  TwinScene kinematics({}, {}, NoTable(), {});
+  kinematics.robot().ResetState(kReady, 0.08);
+  const Eigen::Isometry3d T_tcp = kinematics.robot().T_world_link("panda_hand_tcp");
+  const Eigen::Vector3d y_closing = T_tcp.linear().col(1);
+  const Eigen::Vector3d along = Eigen::Vector3d(y_closing.y(), -y_closing.x(), 0.0).normalized();
+  const double radius = 0.03, length = 0.2, offset = 0.08;
+  const Eigen::Vector3d p_world_bottle = T_tcp.translation() + Eigen::Vector3d(0, 0, 0.01) + offset * along;
+  TableConfig pedestal;
+  pedestal.size_m = {0.3, 0.3, 0.05};
+  pedestal.top_center_m = p_world_bottle - Eigen::Vector3d(0, 0, radius);
+  ObjectModel bottle;
+  bottle.name = "bottle";
+  bottle.collision = {Shape::Cylinder(radius, length, Eigen::Isometry3d::Identity())};
+  bottle.visual = bottle.collision;
+  bottle.mass_kg = 0.5;
+  bottle.friction = 0.6;
+  Eigen::Isometry3d T_world_bottle = Eigen::Isometry3d::Identity();
+  T_world_bottle.linear().col(2) = along;  // the cylinder's axis
+  T_world_bottle.linear().col(0) = Eigen::Vector3d::UnitZ();
+  T_world_bottle.linear().col(1) = along.cross(Eigen::Vector3d::UnitZ()).normalized();
+  T_world_bottle.translation() = p_world_bottle;
+  ASSERT_NEAR(T_world_bottle.linear().determinant(), 1.0, 1e-9);
+
+  TwinScene scene({}, {}, pedestal, {});
+  SimWorld& world = scene.world();
+  SimRobot& robot = scene.robot();
+  SimObject& object = world.AddObject("bottle", bottle, T_world_bottle);
+  world.StepFor(1.0);
+  robot.gripper().Grasp(0.1, 40.0);
+  world.StepFor(0.8);
+  ASSERT_TRUE(robot.gripper().ReadState().is_grasped)
+      << "width " << robot.gripper().ReadState().width_m << ", bottle at "
+      << object.T_world_object().translation().transpose() << " (placed at " << p_world_bottle.transpose() << ")";
+  const Eigen::Vector3d axis_grasped = object.T_world_object().linear().col(2);
+
+  const Vector7d q_start = robot.q();
+  const Vector7d q_lifted = PitchIk(kinematics.robot(), q_start, T_tcp.translation() + Eigen::Vector3d(0, 0, 0.2));
+  for (int step = 0; step <= 2000; ++step) {
+    const double s = step / 2000.0;
+    robot.CommandJointPositions(q_start + (3 * s * s - 2 * s * s * s) * (q_lifted - q_start));
+    world.Step();
+  }
+  world.StepFor(1.0);
+  EXPECT_TRUE(robot.gripper().ReadState().is_grasped);
+  EXPECT_GT(object.T_world_object().translation().z() - p_world_bottle.z(), 0.15) << "lifted";
+  const double tilt_deg = std::acos(std::clamp(axis_grasped.dot(object.T_world_object().linear().col(2)), -1.0, 1.0)) * 180.0 / M_PI;
+  EXPECT_LT(tilt_deg, 15.0) << "the bottle swung about the closing axis";
 }
 
 TEST(SimRobotTest, GripperClosingOnNothingIsNotAGrasp) {
