@@ -22,6 +22,17 @@ using test::PitchIk;
 const Vector7d kReady = test::kPandaReady;
 
 
+// Lifts the TCP from T_tcp 20 cm straight up in 2 s (minimum jerk), IK on `kinematics`.
+void LiftTcp(SimRobot& kinematics, const Eigen::Isometry3d& T_tcp, SimRobot& robot, SimWorld& world) {
+  const Vector7d q_start = robot.q();
+  const Vector7d q_lifted = PitchIk(kinematics, q_start, T_tcp.translation() + Eigen::Vector3d(0, 0, 0.2));
+  for (int step = 0; step <= 2000; ++step) {
+    const double s = step / 2000.0;
+    robot.CommandJointPositions(q_start + (3 * s * s - 2 * s * s * s) * (q_lifted - q_start));
+    world.Step();
+  }
+}
+
 double RotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return Eigen::AngleAxisd(a.rotation().transpose() * b.rotation()).angle();
 }
@@ -179,13 +190,7 @@ TEST(SimRobotTest, GripperClosesOnABoxHoldsItThroughALiftAndDropsItWhenOpened) {
   EXPECT_NEAR(g.width_m, 2.0 * half.y(), 2e-3);
 
   // lift 20 cm in 2 s
-  const Vector7d q_start = robot.q();
-  const Vector7d q_lifted = PitchIk(kinematics.robot(), q_start, T_tcp.translation() + Eigen::Vector3d(0, 0, 0.2));
-  for (int step = 0; step <= 2000; ++step) {
-    const double s = step / 2000.0;
-    robot.CommandJointPositions(q_start + (3 * s * s - 2 * s * s * s) * (q_lifted - q_start));
-    world.Step();
-  }
+  LiftTcp(kinematics.robot(), T_tcp, robot, world);
   world.StepFor(0.5);
   const double z_lifted = object.T_world_object().translation().z();
   EXPECT_GT(z_lifted - z_rest, 0.19);
@@ -240,13 +245,7 @@ TEST(SimRobotTest, FingerPadsHoldABottleGraspedOffItsCentreLevel) {
       << object.T_world_object().translation().transpose() << " (placed at " << p_world_bottle.transpose() << ")";
   const Eigen::Vector3d axis_grasped = object.T_world_object().linear().col(2);
 
-  const Vector7d q_start = robot.q();
-  const Vector7d q_lifted = PitchIk(kinematics.robot(), q_start, T_tcp.translation() + Eigen::Vector3d(0, 0, 0.2));
-  for (int step = 0; step <= 2000; ++step) {
-    const double s = step / 2000.0;
-    robot.CommandJointPositions(q_start + (3 * s * s - 2 * s * s * s) * (q_lifted - q_start));
-    world.Step();
-  }
+  LiftTcp(kinematics.robot(), T_tcp, robot, world);
   world.StepFor(1.0);
   EXPECT_TRUE(robot.gripper().ReadState().is_grasped);
   EXPECT_GT(object.T_world_object().translation().z() - p_world_bottle.z(), 0.15) << "lifted";
