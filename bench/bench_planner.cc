@@ -12,6 +12,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "app/loop_parts.h"
 #include "app/plan_runner.h"
 #include "app/scenario.h"
 #include "humansim/human_hand.h"
@@ -123,6 +124,38 @@ void BM_Clearance_HandoverScene_FreeConfigs(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Clearance_HandoverScene_FreeConfigs);
+
+// The tracker's candidate penalty near a person (app::HumanClearancePenalty: the gripper at
+// the grasp, halfway back and at the pre-grasp against the hand and arm, no IK) for one
+// Step's candidates at the largest sampling region (3 x 16 draws + the seed = 49), around the
+// held bottle.
+void BM_HumanClearancePenalty_49Candidates(benchmark::State& state) {
+  planner::CollisionWorld world(Panda());
+  AddHandoverScene(&world);
+  const auto penalty = app::HumanClearancePenalty(world, app::HumanPenaltySpec{}, 0.08);
+  const Eigen::Isometry3d T_tcp = Panda().ForwardKinematics(Ready());
+  const Eigen::Vector3d p_bottle = T_tcp.translation() + Eigen::Vector3d(0.25, 0.0, -0.10);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-0.06, 0.06);
+  std::vector<Eigen::Isometry3d> candidates;
+  for (int n = 0; n < 49; ++n) {
+    Eigen::Isometry3d T = T_tcp;
+    T.linear() = (Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitY()))
+                     .toRotationMatrix() * T.linear();
+    T.translation() = p_bottle + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    candidates.push_back(T);
+  }
+  double penalised = 0.0;
+  for (auto _ : state) {
+    for (const Eigen::Isometry3d& T : candidates) {
+      const double p = penalty(T);
+      penalised += p > 0.0;
+      benchmark::DoNotOptimize(p);
+    }
+  }
+  state.counters["penalised_share"] = penalised / (49.0 * static_cast<double>(state.iterations()));
+}
+BENCHMARK(BM_HumanClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
 
 void BM_ForwardKinematics(benchmark::State& state) {
   const std::vector<Eigen::VectorXd> qs = RandomConfigurations(1000, 4, nullptr);
