@@ -438,8 +438,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   std::int64_t next_frame_index = 0;
   std::int64_t frames_skipped = 0;
   double last_apply_time_s = 0.0;
-  Eigen::Vector3d frozen_velocity = Eigen::Vector3d::Zero();
-  double frozen_time_s = 0.0;
+  ApproachFeedForward approach_feed_forward;
   GraspPhase last_phase = GraspPhase::kDone;
   std::optional<double> tracking_start_s, machine_end_s;
   std::map<std::string, double> phase_s;
@@ -473,24 +472,21 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         tracking_start_s = t;
         judge.SetStartTime(t);  // the paper's handover window counts from tracking start
       }
-      if (phase == GraspPhase::kFinalApproach) {
-        frozen_velocity = predictor.Velocity(t);
-        frozen_time_s = t;
-      }
+      if (phase == GraspPhase::kFinalApproach) approach_feed_forward.Start(t);
       if (phase == GraspPhase::kBackOff || phase == GraspPhase::kTracking) predictor.Reset();
       spdlog::info("t = {:.3f} s: {} -> {}", t, core::to_string(last_phase), core::to_string(phase));
       last_phase = phase;
     }
     if (machine.outcome() != core::GraspOutcome::kRunning && !machine_end_s) machine_end_s = t;
   };
-  // the predictor's feed-forward of the goal at time t
-  const auto goal_shift = [&](double t) -> Eigen::Vector3d {
+  // the predictor's feed-forward of the goal at control tick t
+  const auto advance_goal_shift = [&](double t) -> Eigen::Vector3d {
     if (!predicting) return Eigen::Vector3d::Zero();
     const double lead = scenario.tracker.predictor_lead_s;
     switch (machine.phase()) {
       case GraspPhase::kPreGrasp: return predictor.Velocity(t) * (t - last_apply_time_s + lead);
       case GraspPhase::kFinalApproach:
-      case GraspPhase::kClosing: return frozen_velocity * (t - frozen_time_s + lead);
+      case GraspPhase::kClosing: return approach_feed_forward.Advance(t, predictor.Velocity(t), lead);
       default: return Eigen::Vector3d::Zero();
     }
   };
@@ -633,7 +629,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         T_base_goal = tcp();
       } else {
         tick.max_speed_mps = max_speed_mps;
-        T_base_goal.translation() += goal_shift(t);
+        T_base_goal.translation() += advance_goal_shift(t);
       }
       tick.contact = started && TargetMayTouch(machine.phase(), g.is_grasped) ? planner::TargetContact::kBetweenFingers
                                                                               : planner::TargetContact::kForbidden;

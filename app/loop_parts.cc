@@ -94,6 +94,17 @@ core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::Collisi
   };
 }
 
+void ApproachFeedForward::Start(double time_s) {
+  shift_m_.setZero();
+  time_s_ = time_s;
+}
+
+Eigen::Vector3d ApproachFeedForward::Advance(double time_s, const Eigen::Vector3d& velocity_mps, double lead_s) {
+  shift_m_ += velocity_mps * std::max(0.0, time_s - time_s_);
+  time_s_ = std::max(time_s_, time_s);
+  return shift_m_ + velocity_mps * lead_s;
+}
+
 void GripperSelfFilter::Apply(const Eigen::Isometry3d& T_base_tcp, double width_m, core::RgbdFrame* frame) {
   constexpr double kMarginM = 0.006;
   const core::PandaHandGeometry h;

@@ -77,6 +77,24 @@ class LoopWrappers final {
 core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
                                                           const HumanPenaltySpec& spec, double pregrasp_offset_m);
 
+/// The motion predictor's feed-forward of the goal from the final approach on (the goal is the
+/// grasp frozen at its start): the goal moves with the predictor's velocity estimate integrated
+/// tick by tick, plus the estimate times the look-ahead. It stops moving when the object stops
+/// or the estimate goes stale (the predictor reports zero), where extrapolating the velocity
+/// frozen at the start ran the goal away from a turntable that had stopped.
+class ApproachFeedForward final {
+ public:
+  /// The final approach starts at `time_s`: no shift yet.
+  void Start(double time_s);
+  /// The shift of the goal at `time_s` (>= the last call's), given the velocity estimate now,
+  /// m/s, and the look-ahead, s.
+  Eigen::Vector3d Advance(double time_s, const Eigen::Vector3d& velocity_mps, double lead_s);
+
+ private:
+  Eigen::Vector3d shift_m_ = Eigen::Vector3d::Zero();
+  double time_s_ = 0.0;
+};
+
 /// The robot's own gripper in its wrist camera's view: the open fingers (at the measured width)
 /// and the hand's front, boxes in the TCP frame grown by a margin. A real setup removes them
 /// the same way, from the gripper's known geometry and its measured width (a self filter);

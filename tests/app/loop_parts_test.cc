@@ -1,5 +1,6 @@
 // app/loop_parts: the tracker's candidate penalty near a person (HumanClearancePenalty), on a
-// planner collision world with a human capsule placed at known distances from the gripper.
+// planner collision world with a human capsule placed at known distances from the gripper; the
+// predictor's feed-forward of the final approach's goal (ApproachFeedForward).
 
 #include <span>
 
@@ -76,6 +77,23 @@ TEST_F(HumanClearancePenaltyTest, ThePreGraspNeedsTheWiderClearance) {
   // weight 0: off
   spec.weight = 0.0;
   EXPECT_EQ(HumanClearancePenalty(world_, spec, kPreGraspOffsetM)(T), 0.0);
+}
+
+TEST(ApproachFeedForwardTest, TheGoalMovesWithTheEstimateAndStopsWithIt) {
+  ApproachFeedForward feed_forward;
+  feed_forward.Start(2.0);
+  const Eigen::Vector3d v(0.1, -0.05, 0.0);
+  // 100 Hz ticks at a constant velocity: v (t - t0 + lead)
+  Eigen::Vector3d shift;
+  for (int tick = 1; tick <= 50; ++tick) shift = feed_forward.Advance(2.0 + 0.01 * tick, v, 0.05);
+  EXPECT_TRUE(shift.isApprox(v * (0.5 + 0.05), 1e-12)) << shift.transpose();
+  // the object stops (or the estimate goes stale): the goal stays where the object stopped
+  for (int tick = 51; tick <= 300; ++tick) shift = feed_forward.Advance(2.0 + 0.01 * tick, Eigen::Vector3d::Zero(), 0.05);
+  EXPECT_TRUE(shift.isApprox(v * 0.5, 1e-12)) << shift.transpose();
+  // a tick at an earlier time adds nothing; a new approach starts from zero
+  EXPECT_TRUE(feed_forward.Advance(1.0, v, 0.0).isApprox(v * 0.5, 1e-12));
+  feed_forward.Start(10.0);
+  EXPECT_TRUE(feed_forward.Advance(10.0, v, 0.0).isZero());
 }
 
 }  // namespace
