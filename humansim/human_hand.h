@@ -148,7 +148,9 @@ class HumanHand final {
   void Teleport(const Eigen::Isometry3d& T_world_hand);
 
   /// Takes `object` into `grip`: places it at T_world_hand · grip.T_hand_object at rest, sets
-  /// the posture, fixes it to the palm with a Bullet constraint and stops collisions between it
+  /// the posture, ties it to the palm with a Bullet constraint (a btGeneric6DofSpring2Constraint
+  /// with rotation locked and translation on the grip spring, or a btFixedConstraint for a rigid
+  /// grip: HumanHandConfig::grip_stiffness_npm) and stops collisions between it
   /// and the human's bodies while held. The object must outlive the grip. Throws
   /// std::logic_error when the hand holds something already, std::invalid_argument on a
   /// non-finite grip.
