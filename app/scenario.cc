@@ -432,11 +432,12 @@ HumanSpec ReadHuman(const YamlValue& value, const std::vector<twin::ObjectConfig
       v->Fail("toward_human needs a horizontal component");
     }
   }
-  const auto rigid = map.Find("grip_rigid");
+  const auto rigid_key = map.Find("grip_rigid");
+  const bool rigid = rigid_key && rigid_key->AsBool();
   const auto stiffness = map.Find("grip_stiffness_npm");
-  if (rigid && stiffness && rigid->AsBool()) stiffness->Fail("a rigid grip (grip_rigid: true) takes no stiffness");
+  if (rigid && stiffness) stiffness->Fail("a rigid grip (grip_rigid: true) takes no stiffness");
   if (stiffness) spec.grip_stiffness_npm = stiffness->AsDouble(Interval::OpenClosed(0.0, 1e5));
-  if (rigid && rigid->AsBool()) spec.grip_stiffness_npm = std::numeric_limits<double>::infinity();
+  if (rigid) spec.grip_stiffness_npm = std::numeric_limits<double>::infinity();
   if (const auto v = map.Find("grip_damping_nspm")) spec.grip_damping_nspm = v->AsDouble(Interval::Closed(0.0, 1e4));
   return spec;
 }

@@ -142,6 +142,17 @@ double SegmentSegmentDistanceSquared(const Eigen::Vector3d& a0, const Eigen::Vec
   return (a0 + s * d1 - (b0 + t * d2)).squaredNorm();
 }
 
+namespace {
+
+// Surface distance between the capsules a0–a1 (radius ra) and b0–b1 (rb); negative when they
+// overlap.
+double CapsuleDistance(const Eigen::Vector3d& a0, const Eigen::Vector3d& a1, double ra, const Eigen::Vector3d& b0,
+                       const Eigen::Vector3d& b1, double rb) {
+  return std::sqrt(SegmentSegmentDistanceSquared(a0, a1, b0, b1)) - ra - rb;
+}
+
+}  // namespace
+
 std::vector<RobotCapsule> PandaCapsules() {
   const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
   const Eigen::Vector3d y = Eigen::Vector3d::UnitY();
@@ -300,7 +311,7 @@ double CollisionWorld::ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool
     const Eigen::Vector3d a = T_base_tool * tool.p0_m;
     const Eigen::Vector3d b = T_base_tool * tool.p1_m;
     for (const EnvCapsule& h : scene_->human) {
-      const double d = std::sqrt(SegmentSegmentDistanceSquared(a, b, h.a, h.b)) - tool.radius_m - h.radius;
+      const double d = CapsuleDistance(a, b, tool.radius_m, h.a, h.b, h.radius);
       clearance = std::min(clearance, std::max(0.0, d));
     }
   }
@@ -544,7 +555,7 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
     const bool target_palm = part.region == RobotRegion::kTargetPalm;
     if (target_palm && (contact != TargetContact::kBetweenFingers || !target)) continue;
     auto capsule_distance = [&](const EnvCapsule& o) {
-      return std::sqrt(SegmentSegmentDistanceSquared(a, b, o.a, o.b)) - part.radius - o.radius;
+      return CapsuleDistance(a, b, part.radius, o.a, o.b, o.radius);
     };
     if (!target_palm) {
       for (const EnvCapsule& h : scene.human) {
@@ -580,8 +591,7 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
   }
   for (const auto& [i, j] : scene.self_pairs) {
     if (AabbGap(s.aabb[i], s.aabb[j]) >= best.distance_m) continue;
-    const double d = std::sqrt(SegmentSegmentDistanceSquared(s.a[i], s.b[i], s.a[j], s.b[j])) -
-                     parts[i].radius - parts[j].radius;
+    const double d = CapsuleDistance(s.a[i], s.b[i], parts[i].radius, s.a[j], s.b[j], parts[j].radius);
     offer(d, i, Kind::kSelf, j);
   }
   return best;
