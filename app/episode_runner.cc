@@ -525,7 +525,13 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
           estimate.T_base_grasp.translation() += predictor.Displacement(t);
         }
         const GraspPhase before = machine.phase();
+        const Eigen::Vector3d seed_before = machine.seed().translation();
         command = machine.Step(t, estimate, tcp(), gripper.ReadState());
+        // a tracked final approach moved the grasp: the feed-forward restarts from it
+        if (before == GraspPhase::kFinalApproach && machine.phase() == before &&
+            machine.seed().translation() != seed_before) {
+          approach_feed_forward.Start(t);
+        }
         last_apply_time_s = t;
         apply_times.push_back(t);
         after_machine_step(t);

@@ -78,7 +78,8 @@ core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::Collisi
                                                           const HumanPenaltySpec& spec, double pregrasp_offset_m);
 
 /// The motion predictor's feed-forward of the goal from the final approach on (the goal is the
-/// grasp frozen at its start): the goal moves with the predictor's velocity estimate integrated
+/// grasp the state machine last took from the tracker; Start again whenever it takes a new one):
+/// the goal moves with the predictor's velocity estimate integrated
 /// tick by tick, plus the estimate times the look-ahead. It stops moving when the object stops
 /// or the estimate goes stale (the predictor reports zero), where extrapolating the velocity
 /// frozen at the start ran the goal away from a turntable that had stopped.

@@ -595,7 +595,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "handover_init_min_score", "servo_start_min_score", "track_min_score",
                             "lost_track_timeout_s", "max_reacquisitions", "pregrasp_offset_m",
                             "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
-                            "reached_iterations", "final_tolerance_m", "final_tolerance_deg",
+                            "reached_iterations", "final_tolerance_m", "final_tolerance_deg", "final_track_distance_m",
                             "final_approach_timeout_s", "close_timeout_s", "drop_confirm_s", "grasp_speed_mps",
                             "grasp_force_n", "max_empty_grasp_retries", "lift_height_m",
                             "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
@@ -643,6 +643,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   number("reached_min_score", &c.reached_min_score, score);
   count("reached_iterations", &c.reached_iterations, 1);
   number("final_tolerance_m", &c.final_tolerance_m, Interval::OpenClosed(0.0, 0.5));
+  number("final_track_distance_m", &c.final_track_distance_m, Interval::Closed(0.0, 0.5));
   degrees("final_tolerance_deg", &c.final_tolerance_rad);
   number("final_approach_timeout_s", &c.final_approach_timeout_s, budget);
   number("close_timeout_s", &c.close_timeout_s, budget);

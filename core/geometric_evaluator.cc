@@ -148,7 +148,7 @@ GeometricQuality GeometricEvaluator::EvaluateCrop(std::span<const float> points_
     throw std::invalid_argument(s.str());
   }
   const PandaHandGeometry& hand = config_.hand;
-  const double a = hand.opening_half_width_m, t = hand.finger_thickness_m;
+  const double a = hand.opening_half_width_m;
   const double w = hand.finger_half_width_x_m, z_tip = hand.finger_z_max_m;
   const double w_patch = w + config_.contact_margin_x_m;
   const auto point = [&](int i) {
@@ -167,15 +167,8 @@ GeometricQuality GeometricEvaluator::EvaluateCrop(std::span<const float> points_
   for (int i = 0; i < num_points; ++i) {
     const double x = points_grasp[3 * i], y = points_grasp[3 * i + 1], z = points_grasp[3 * i + 2];
     const double ax = std::abs(x), ay = std::abs(y);
-    double depth = 0.0;
-    if (z <= z_tip && ax <= w && ay >= a && ay <= a + t) {
-      depth = std::min({w - ax, ay - a, a + t - ay, z_tip - z});
-    }
-    if (z <= hand.palm_z_max_m && ax <= hand.palm_half_x_m && ay <= hand.palm_half_y_m) {
-      depth = std::max(depth, std::min({hand.palm_half_x_m - ax, hand.palm_half_y_m - ay,
-                                        hand.palm_z_max_m - z}));
-    }
-    q.collision_weight += std::min(1.0, depth / config_.collision_soft_m);
+    q.collision_weight +=
+        std::min(1.0, HandCollisionDepth(hand, x, y, z) / config_.collision_soft_m);
     if (z > z_tip || ay >= a) continue;
     if (ax <= w) {
       ++q.footprint_points;

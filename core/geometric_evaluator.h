@@ -46,7 +46,8 @@
 ///              W = Σ min(1, depth / collision_soft_m) over points inside the finger volumes
 ///              {|x| <= w, a <= |y| <= a + t, z <= z_tip} (a finger and the column it sweeps) or
 ///              the palm {|x| <= palm_half_x, |y| <= palm_half_y, z <= palm_z_max}; depth = the
-///              distance to that volume's nearest side (the larger one for a point in both).
+///              distance to that volume's nearest side (the larger one for a point in both:
+///              HandCollisionDepth in core/grasp_crop.h).
 /// The empty-grasp rule (too few closing-region points -> 0.005) belongs to the scoring
 /// (core/grasp_scoring.h), not to this evaluator.
 

@@ -145,6 +145,21 @@ void PandaHandGeometry::Validate() const {
           kType, "palm_z_max_m", palm_z_max_m, "finite and > palm_z_min_m");
 }
 
+double HandCollisionDepth(const PandaHandGeometry& hand, double x, double y, double z) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double a = hand.opening_half_width_m, t = hand.finger_thickness_m;
+  const double w = hand.finger_half_width_x_m, z_tip = hand.finger_z_max_m;
+  double depth = 0.0;
+  if (z <= z_tip && ax <= w && ay >= a && ay <= a + t) {
+    depth = std::min({w - ax, ay - a, a + t - ay, z_tip - z});
+  }
+  if (z <= hand.palm_z_max_m && ax <= hand.palm_half_x_m && ay <= hand.palm_half_y_m) {
+    depth = std::max(depth, std::min({hand.palm_half_x_m - ax, hand.palm_half_y_m - ay,
+                                      hand.palm_z_max_m - z}));
+  }
+  return depth;
+}
+
 std::vector<float> PandaGripperSurfacePoints(int count, const PandaHandGeometry& hand) {
   if (count < 0) {
     throw std::invalid_argument("PandaGripperSurfacePoints: count must be >= 0, got " +

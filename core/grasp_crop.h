@@ -38,6 +38,13 @@ struct PandaHandGeometry {
   void Validate() const;
 };
 
+/// How deep (x, y, z) (grasp frame, m) lies inside the open `hand`: the distance to the nearest
+/// side of the finger columns {|x| <= finger_half_width_x, a <= |y| <= a + finger_thickness,
+/// z <= finger_z_max} (a finger and the column it sweeps on its way in along +z, a =
+/// opening_half_width) or of the palm {|x| <= palm_half_x, |y| <= palm_half_y, z <= palm_z_max},
+/// the larger one for a point in both; 0 outside.
+double HandCollisionDepth(const PandaHandGeometry& hand, double x, double y, double z);
+
 /// `count` points spread evenly over the surfaces of the two finger boxes and the palm block of
 /// `hand` (each box's six faces get points in proportion to their area, placed by a
 /// low-discrepancy R2 sequence), in the grasp frame, as x, y, z triples (3 · count floats, m).

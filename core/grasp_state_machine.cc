@@ -116,6 +116,8 @@ void GraspStateMachineConfig::Validate() const {
   score("reached_min_score", reached_min_score);
   count("reached_iterations", reached_iterations, 1);
   positive("final_tolerance_m", final_tolerance_m);
+  check(std::isfinite(final_track_distance_m) && final_track_distance_m >= 0.0,
+        "final_track_distance_m", final_track_distance_m, "finite and >= 0");
   positive("final_tolerance_rad", final_tolerance_rad);
   budget("final_approach_timeout_s", final_approach_timeout_s);
   positive("gripper_open_width_m", gripper_open_width_m);
@@ -258,6 +260,12 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
       StepPreGrasp(time_s, estimate, T_base_tcp);
       break;
     case GraspPhase::kFinalApproach:
+      if (config_.final_track_distance_m > 0.0 && IsTracked(estimate) &&
+          (T_base_tcp.translation() - T_base_goal_.translation()).norm() >
+              config_.final_track_distance_m) {
+        T_base_seed_ = estimate.T_base_grasp;
+        T_base_goal_ = estimate.T_base_grasp;
+      }
       if (IsWithin(T_base_tcp, T_base_goal_, config_.final_tolerance_m,
                    config_.final_tolerance_rad)) {
         gripper_->Grasp(config_.grasp_speed_mps, config_.grasp_force_n);

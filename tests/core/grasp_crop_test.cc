@@ -240,6 +240,24 @@ TEST(GraspCropTest, GripperPointsLieOnTheHandsSurfaces) {
   EXPECT_THROW(PandaGripperSurfacePoints(-1), std::invalid_argument);
 }
 
+TEST(GraspCropTest, HandCollisionDepthCoversTheFingerColumnsAndThePalm) {
+  const PandaHandGeometry hand;  // fingers at |y| in [0.04, 0.05], |x| <= 0.01, tips z = 0.005
+  // between the fingers, in front of the palm: free
+  EXPECT_EQ(HandCollisionDepth(hand, 0.0, 0.0, 0.0), 0.0);
+  EXPECT_EQ(HandCollisionDepth(hand, 0.0, 0.039, -0.02), 0.0);
+  // beyond the tips and beside the fingers: free
+  EXPECT_EQ(HandCollisionDepth(hand, 0.0, 0.045, 0.006), 0.0);
+  EXPECT_EQ(HandCollisionDepth(hand, 0.011, 0.045, -0.02), 0.0);
+  // inside a finger: the distance to its nearest side (here 2 mm to the inner face)
+  EXPECT_NEAR(HandCollisionDepth(hand, 0.0, -0.042, -0.02), 0.002, 1e-12);
+  EXPECT_NEAR(HandCollisionDepth(hand, 0.0, 0.045, 0.004), 0.001, 1e-12);  // 1 mm from the tip
+  // the column a finger sweeps, behind its base, lies in the palm too: the deeper depth counts
+  // (finger 5 mm, palm 2 cm to its side at |y| = 0.065)
+  EXPECT_NEAR(HandCollisionDepth(hand, 0.0, 0.045, -0.08), 0.02, 1e-12);
+  // the palm, between the fingers: 5 mm behind its front face
+  EXPECT_NEAR(HandCollisionDepth(hand, 0.0, 0.0, -0.05), 0.005, 1e-12);
+}
+
 TEST(GraspCropTest, InvalidConfigAndMisuseThrow) {
   GraspCropConfig config;
   config.box_z_max_m = -0.2;

@@ -146,6 +146,7 @@ TEST(GraspStateMachineConfigTest, ValidateNamesEveryBadFieldAndValue) {
   config.pregrasp_offset_m = -0.08;
   config.reached_iterations = 0;
   config.timeout_s = kNan;
+  config.final_track_distance_m = -0.01;
   try {
     config.Validate();
     FAIL() << "expected std::invalid_argument";
@@ -154,6 +155,7 @@ TEST(GraspStateMachineConfigTest, ValidateNamesEveryBadFieldAndValue) {
     EXPECT_NE(message.find("pregrasp_offset_m = -0.08"), std::string::npos) << message;
     EXPECT_NE(message.find("reached_iterations = 0"), std::string::npos) << message;
     EXPECT_NE(message.find("timeout_s = nan"), std::string::npos) << message;
+    EXPECT_NE(message.find("final_track_distance_m = -0.01"), std::string::npos) << message;
   }
 }
 
@@ -371,8 +373,10 @@ TEST(GraspStateMachineTest, FinalApproachNeedsFiveConsecutiveTicksWithinToleranc
   EXPECT_EQ(h.Tick(Estimate(G, 0.9), false).phase, GraspPhase::kFinalApproach);
 }
 
-TEST(GraspStateMachineTest, FinalApproachFreezesGoalAtLastGoodGrasp) {
-  Harness h;
+TEST(GraspStateMachineTest, PaperFinalApproachFreezesGoalAtLastGoodGrasp) {
+  GraspStateMachineConfig config;
+  config.final_track_distance_m = 0.0;  // the paper's open-loop final approach
+  Harness h(config);
   const Isometry3d G = SomeGrasp();
   h.StartFromSeed(G);
   h.ServoToFinalApproach(G);
@@ -389,6 +393,33 @@ TEST(GraspStateMachineTest, FinalApproachFreezesGoalAtLastGoodGrasp) {
   const GraspCommand c = h.Tick(Estimate(moved, 0.99));
   EXPECT_EQ(c.phase, GraspPhase::kClosing);
   ExpectPoseNear(c.T_base_goal, G);
+}
+
+TEST(GraspStateMachineTest, FinalApproachTracksUntilTheGraspIsNear) {
+  Harness h;  // final_track_distance_m = 0.03
+  const Isometry3d G = SomeGrasp();
+  h.StartFromSeed(G);
+  h.ServoToFinalApproach(G);
+  ExpectPoseNear(h.last.T_base_goal, G);
+
+  // far from the goal, a tracked grasp moves it; an untracked one does not
+  h.T_base_tcp = G * Translation3d(0.0, 0.0, -0.08);
+  const Isometry3d moved = Translation3d(0.01, -0.005, 0.0) * G;
+  GraspCommand c = h.Tick(Estimate(moved, 0.4), /*follow_goal=*/false);
+  ExpectPoseNear(c.T_base_goal, G);
+  c = h.Tick(Estimate(moved, 0.6), /*follow_goal=*/false);
+  EXPECT_EQ(c.phase, GraspPhase::kFinalApproach);
+  ExpectPoseNear(c.T_base_seed, moved);
+  ExpectPoseNear(c.T_base_goal, moved);
+
+  // within final_track_distance_m of the goal the grasp is frozen again
+  const Isometry3d near_goal = moved * Translation3d(0.0, 0.0, -0.025);
+  h.T_base_tcp = near_goal;
+  c = h.Tick(Estimate(Translation3d(0.0, 0.02, 0.0) * G, 0.99), /*follow_goal=*/false);
+  EXPECT_EQ(c.phase, GraspPhase::kFinalApproach);
+  ExpectPoseNear(c.T_base_goal, moved);
+  h.T_base_tcp = c.T_base_goal;
+  EXPECT_EQ(h.Tick(NoEstimate()).phase, GraspPhase::kClosing);
 }
 
 TEST(GraspStateMachineTest, FinalApproachThatNeverArrivesTimesOut) {
