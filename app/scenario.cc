@@ -600,7 +600,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "grasp_force_n", "max_empty_grasp_retries", "lift_height_m",
                             "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
                             "grasp_deadline_s", "servo_speed_mps", "approach_speed_mps",
-                            "lift_speed_mps", "back_off_speed_mps"});
+                            "lift_speed_mps", "back_off_speed_mps", "approach_adds_object_speed"});
     if (const auto v = map->Find("mode")) {
       const std::string name = v->AsString();
       if (name == "handover") {
@@ -660,6 +660,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   number("approach_speed_mps", &c.approach_speed_mps, Interval::OpenClosed(0.0, 1.7));
   number("lift_speed_mps", &c.lift_speed_mps, Interval::OpenClosed(0.0, 1.7));
   number("back_off_speed_mps", &c.back_off_speed_mps, Interval::OpenClosed(0.0, 1.7));
+  if (const auto v = map->Find("approach_adds_object_speed")) c.approach_adds_object_speed = v->AsBool();
   ValidateAt(map->value(), [&] { c.Validate(); });
   return spec;
 }

@@ -1,5 +1,6 @@
 #include "core/grasp_state_machine.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -192,6 +193,7 @@ void GraspStateMachine::Start(double time_s) {
   reached_count_ = 0;
   num_reacquisitions_ = 0;
   num_empty_grasps_ = 0;
+  object_speed_mps_ = 0.0;
   gripper_->Move(config_.gripper_open_width_m, config_.gripper_open_speed_mps);
 }
 
@@ -215,6 +217,9 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
       throw std::invalid_argument("GraspStateMachine::Step: estimate.score must be finite, got " +
                                   std::to_string(estimate.score));
     }
+    if (estimate.velocity_valid && !estimate.v_base_mps.allFinite()) {
+      throw std::invalid_argument("GraspStateMachine::Step: estimate.v_base_mps must be finite");
+    }
   }
   if (!std::isfinite(gripper_state.width_m)) {
     throw std::invalid_argument(
@@ -222,6 +227,7 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
         std::to_string(gripper_state.width_m));
   }
   last_time_s_ = time_s;
+  if (estimate.valid && estimate.velocity_valid) object_speed_mps_ = estimate.v_base_mps.norm();
   if (phase_ == GraspPhase::kDone) return MakeCommand(T_base_tcp);
 
   // time budgets
@@ -400,6 +406,10 @@ GraspCommand GraspStateMachine::MakeCommand(const Eigen::Isometry3d& T_base_tcp)
     case GraspPhase::kFinalApproach:
     case GraspPhase::kClosing:
       command.max_speed_mps = config_.approach_speed_mps;
+      if (config_.approach_adds_object_speed) {
+        command.max_speed_mps = std::min(std::max(config_.servo_speed_mps, config_.approach_speed_mps),
+                                         config_.approach_speed_mps + object_speed_mps_);
+      }
       break;
     case GraspPhase::kLifting:
       command.max_speed_mps = config_.lift_speed_mps;

@@ -131,6 +131,10 @@ struct GraspStateMachineConfig {
   // goal speed hints for the Cartesian controller, m/s
   double servo_speed_mps = 0.25;     ///< kPreGrasp
   double approach_speed_mps = 0.05;  ///< kFinalApproach and kClosing
+  /// Add the object's speed (the last measured GraspEstimate::v_base_mps) to
+  /// approach_speed_mps, up to servo_speed_mps (ours; false: the fixed approach speed, which a
+  /// turntable's object faster than 5 cm/s outruns).
+  bool approach_adds_object_speed = true;
   double lift_speed_mps = 0.10;      ///< kLifting
   double back_off_speed_mps = 0.15;  ///< kBackOff
 
@@ -256,6 +260,7 @@ class GraspStateMachine final {
   double tracking_start_time_s_ = 0.0;  // meaningful once tracking has started
   double phase_start_time_s_ = 0.0;
   double last_tracked_time_s_ = 0.0;
+  double object_speed_mps_ = 0.0;  // the last measured |v_base_mps| of a valid estimate
   std::optional<double> not_grasped_since_s_;  // kLifting: since when the gripper has not reported grasped
   int reached_count_ = 0;
   int num_reacquisitions_ = 0;

@@ -19,6 +19,9 @@ struct GraspEstimate {
   Eigen::Isometry3d T_base_grasp = Eigen::Isometry3d::Identity();
   double score = 0.0;                          ///< S of the VFAS score, higher is better
   double timestamp_s = 0.0;
+  /// Whether v_base_mps was measured this tick (the motion field found enough points).
+  bool velocity_valid = false;
+  Eigen::Vector3d v_base_mps = Eigen::Vector3d::Zero();  ///< the scene's velocity near the grasp, base frame
 };
 
 }  // namespace vfas::core

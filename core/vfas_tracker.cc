@@ -195,6 +195,8 @@ GraspEstimate VfasStepResult::estimate() const {
   e.T_base_grasp = T_base_grasp;
   e.score = score;
   e.timestamp_s = timestamp_s;
+  e.velocity_valid = motion.valid;
+  if (motion.valid) e.v_base_mps = motion.v_base_mps;
   return e;
 }
 

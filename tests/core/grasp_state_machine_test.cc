@@ -422,6 +422,40 @@ TEST(GraspStateMachineTest, FinalApproachTracksUntilTheGraspIsNear) {
   EXPECT_EQ(h.Tick(NoEstimate()).phase, GraspPhase::kClosing);
 }
 
+TEST(GraspStateMachineTest, FinalApproachSpeedAddsTheObjectsMeasuredSpeed) {
+  const Isometry3d G = SomeGrasp();
+  const auto moving = [](const Isometry3d& T, const Vector3d& v, bool measured) {
+    GraspEstimate e = Estimate(T, 0.9);
+    e.velocity_valid = measured;
+    e.v_base_mps = v;
+    return e;
+  };
+  Harness h;  // approach 0.05 m/s, servo 0.25 m/s
+  h.StartFromSeed(G);
+  h.ServoToFinalApproach(G);
+  EXPECT_DOUBLE_EQ(h.last.max_speed_mps, 0.05) << "nothing measured yet";
+  h.T_base_tcp = G * Translation3d(0.0, 0.0, -0.08);
+  // an object on a turntable at 8 cm/s: the limit becomes 13 cm/s
+  GraspCommand c = h.Tick(moving(G, Vector3d(0.0, 0.08, 0.0), true), /*follow_goal=*/false);
+  EXPECT_NEAR(c.max_speed_mps, 0.13, 1e-12);
+  // an unmeasured velocity keeps the last measured speed
+  c = h.Tick(moving(G, Vector3d(5.0, 0.0, 0.0), false), /*follow_goal=*/false);
+  EXPECT_NEAR(c.max_speed_mps, 0.13, 1e-12);
+  // never above the servo speed
+  c = h.Tick(moving(G, Vector3d(0.0, 0.0, -0.5), true), /*follow_goal=*/false);
+  EXPECT_NEAR(c.max_speed_mps, 0.25, 1e-12);
+  // a non-finite measured velocity is an error
+  EXPECT_THROW(h.Tick(moving(G, Vector3d(kNan, 0.0, 0.0), true), false), std::invalid_argument);
+
+  GraspStateMachineConfig fixed;
+  fixed.approach_adds_object_speed = false;
+  Harness f(fixed);
+  f.StartFromSeed(G);
+  f.ServoToFinalApproach(G);
+  f.T_base_tcp = G * Translation3d(0.0, 0.0, -0.08);
+  EXPECT_DOUBLE_EQ(f.Tick(moving(G, Vector3d(0.0, 0.08, 0.0), true), false).max_speed_mps, 0.05);
+}
+
 TEST(GraspStateMachineTest, FinalApproachThatNeverArrivesTimesOut) {
   Harness h;
   const Isometry3d G = SomeGrasp();
