@@ -15,7 +15,8 @@ using core::GraspPhase;
 
 bool ClosingIn(core::GraspPhase phase, bool grasped) {
   return phase == GraspPhase::kFinalApproach || phase == GraspPhase::kClosing ||
-         phase == GraspPhase::kLifting || (phase == GraspPhase::kDone && grasped);
+         phase == GraspPhase::kLifting || phase == GraspPhase::kBackOff ||
+         (phase == GraspPhase::kDone && grasped);
 }
 
 bool TargetMayTouch(core::GraspPhase phase, bool grasped) {

@@ -22,7 +22,8 @@
 namespace vfas::app {
 
 /// From the final approach on the fingers close in on the target (and in a handover on the
-/// hand holding it) by design.
+/// hand holding it) by design; a back-off leaves it the way they came in (after an empty grasp
+/// the hand starts touching the target: with the target an obstacle the arm could not move).
 bool ClosingIn(core::GraspPhase phase, bool grasped);
 /// Whether the grasp target may be between the fingers in `phase`: from the pre-grasp on (the
 /// planner's finger envelope reaches past the finger tips, so the pre-grasp 8 cm back already

@@ -127,6 +127,23 @@ TEST(EpisodeRunnerTest, OpenLoopBaselineExecutesTheSeedBlind) {
   EXPECT_NE(s["phases_s"].value("final_approach", 0.0), 0.0) << s["phases_s"].dump();
 }
 
+// A blind grasp beside the can (a 2 cm calibration error) closes on nothing with the hand
+// touching the can; the back-off must still leave it (it used to stop for safety there, the
+// target an obstacle again, until the episode timed out) and the retries run out.
+TEST(EpisodeRunnerTest, BackOffAfterAnEmptyGraspLeavesTheTarget) {
+  Scenario scenario = LoadScenarioFromString(kStaticCan, "static_can.yaml");
+  scenario.seed_proposal.calibration_translation_sigma_m = 0.02;
+  EpisodeOptions options;
+  options.method = EpisodeMethod::kOpenLoop;
+  options.traces = false;
+  const nlohmann::json s = RunEpisode(scenario, options);
+  EXPECT_EQ(s["state_machine_outcome"], "empty_grasp") << s["phases_s"].dump() << "\n" << s["control"].dump();
+  // three closes (two retries), the first two followed by a back-off of 10 cm at 15 cm/s
+  EXPECT_GT(s["phases_s"].value("closing", 0.0), 2.0);
+  EXPECT_LT(s["phases_s"].value("back_off", 0.0), 2.0);
+  for (const nlohmann::json& stop : s["control"]["stops"]) EXPECT_NE(stop["phase"], "back_off") << stop.dump();
+}
+
 TEST(EpisodeRunnerTest, WritesTheVideoAndTheJson) {
   const fs::path dir = fs::temp_directory_path() / ("vfas_episode_" + std::to_string(::getpid()));
   fs::create_directories(dir);
