@@ -307,7 +307,10 @@ nlohmann::json ProposalJson(const SeedProposalResult& r) {
 
 /// The planner's IK feasibility of a grasp: the smallest distance from the joint limits of the
 /// best collision-free IK solutions of the grasp, its pre-grasp and (view_distance_m > 0) the
-/// pose the robot views it from; nullopt when one of them has none.
+/// pose the robot views it from; nullopt when one of them has none. Collision-free as the loop
+/// checks it there (TargetMayTouch): the target may be between the fingers from the pre-grasp
+/// on (a bowl's or a mug's bounding box reaches the open fingers 8 cm above its rim); the
+/// viewing pose keeps clear of it.
 core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, const planner::CollisionWorld& world,
                                        const Eigen::VectorXd& q_now, double pregrasp_offset_m, double view_distance_m) {
   return [&kinematics, &world, q_now, pregrasp_offset_m,
@@ -324,7 +327,7 @@ core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, co
     };
     const Eigen::VectorXd seeds[] = {q_now};
     const auto pre = best_valid(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -pregrasp_offset_m),
-                                planner::TargetContact::kForbidden, seeds);
+                                planner::TargetContact::kBetweenFingers, seeds);
     if (!pre) return std::nullopt;
     const Eigen::VectorXd grasp_seeds[] = {pre->q, q_now};
     const auto grasp = best_valid(T_base_grasp, planner::TargetContact::kBetweenFingers, grasp_seeds);
@@ -439,6 +442,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   std::int64_t frames_skipped = 0;
   double last_apply_time_s = 0.0;
   ApproachFeedForward approach_feed_forward;
+  double tracked_at_s = 0.0;  // while tracking: the last estimate above track_min_score, or the phase's start
   GraspPhase last_phase = GraspPhase::kDone;
   std::optional<double> tracking_start_s, machine_end_s;
   std::map<std::string, double> phase_s;
@@ -461,6 +465,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       machine.StartFromSeed(t, proposal->T_base_seed);
     }
     started = true;
+    tracked_at_s = t;
     last_phase = machine.phase();
     if (machine.phase() == GraspPhase::kTracking) tracking_start_s = t;
   };
@@ -474,6 +479,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       }
       if (phase == GraspPhase::kFinalApproach) approach_feed_forward.Start(t);
       if (phase == GraspPhase::kBackOff || phase == GraspPhase::kTracking) predictor.Reset();
+      if (phase == GraspPhase::kTracking) tracked_at_s = t;
       spdlog::info("t = {:.3f} s: {} -> {}", t, core::to_string(last_phase), core::to_string(phase));
       last_phase = phase;
     }
@@ -491,6 +497,43 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     }
   };
 
+  // the scene camera's proposal at the world's time now; `attempt` > 0: a re-proposal
+  const auto propose = [&](int attempt) {
+    const std::uint64_t proposer_seed = attempt == 0 ? DeriveSeed(seed, kProposerSeedStream)
+                                                     : DeriveSeed(DeriveSeed(seed, kProposerSeedStream), attempt);
+    return ProposeSeed(scenario.seed_proposal, world, robot.T_world_base(), renderer, target, scenario.render,
+                       *evaluator,
+                       MakeFeasibility(kinematics, collision, robot.q(), grasp.config.pregrasp_offset_m,
+                                       closes_in_to_view ? scenario.seed_proposal.view_distance_m : 0.0),
+                       proposer_seed, DeriveSeed(seed, kCalibrationSeedStream), attempt);
+  };
+  // a static attempt that has tracked nothing for repropose_after_s restarts from a new proposal
+  const bool reproposes = !handover_init && method == EpisodeMethod::kVfas &&
+                          scenario.seed_proposal.repropose_after_s > 0.0;
+  nlohmann::json reproposals = nlohmann::json::array();
+  const auto maybe_repropose = [&](double t) {
+    if (!reproposes || machine.phase() != GraspPhase::kTracking ||
+        static_cast<int>(reproposals.size()) >= scenario.seed_proposal.max_reproposals ||
+        t - tracked_at_s < scenario.seed_proposal.repropose_after_s) {
+      return;
+    }
+    const SeedProposalResult again = propose(static_cast<int>(reproposals.size()) + 1);
+    reproposals.push_back(ProposalJson(again));
+    tracked_at_s = t;  // the next one waits as long again
+    if (!again.proposal.found) {
+      spdlog::info("t = {:.3f} s: nothing tracked; the new proposal found no grasp either", t);
+      return;
+    }
+    spdlog::info("t = {:.3f} s: nothing tracked for {:.1f} s: restarting from a new proposal", t,
+                 scenario.seed_proposal.repropose_after_s);
+    machine.StartFromSeed(t, again.T_base_seed);
+    tracker.Reset();
+    predictor.Reset();
+    pending.reset();  // stepped around the old seed
+    view_unreachable = false;
+    next_frame_index = frame_index_at(t);
+  };
+
   if (handover_init) start_machine(world.time_s());
   const core::GripperPort& gripper = robot.gripper();
   Eigen::VectorXd q_from = robot.q(), q_to = q_from;  // the last two ticks' joint targets
@@ -501,12 +544,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
 
     // the seed proposal (static scenes and the open-loop baseline), once its time has come
     if (!started && !proposal_failed_at && t + 1e-9 >= scenario.seed_proposal.time_s) {
-      const Eigen::VectorXd q_now = robot.q();
-      proposal = ProposeSeed(scenario.seed_proposal, world, robot.T_world_base(), renderer, target, scenario.render,
-                             *evaluator,
-                             MakeFeasibility(kinematics, collision, q_now, grasp.config.pregrasp_offset_m,
-                                             closes_in_to_view ? scenario.seed_proposal.view_distance_m : 0.0),
-                             DeriveSeed(seed, kProposerSeedStream), DeriveSeed(seed, kCalibrationSeedStream));
+      proposal = propose(0);
       if (proposal->proposal.found) {
         start_machine(t);
         next_frame_index = frame_index_at(t);
@@ -517,6 +555,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     }
 
     if (started && method == EpisodeMethod::kVfas) {
+      maybe_repropose(t);
       // (pending result, now due) -> predictor -> state machine
       if (pending && step >= pending->apply_step) {
         core::GraspEstimate estimate = pending->result.estimate();
@@ -527,6 +566,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         const GraspPhase before = machine.phase();
         const Eigen::Vector3d seed_before = machine.seed().translation();
         command = machine.Step(t, estimate, tcp(), gripper.ReadState());
+        if (estimate.valid && estimate.score > grasp.config.track_min_score) tracked_at_s = t;
         // a tracked final approach moved the grasp: the feed-forward restarts from it
         if (before == GraspPhase::kFinalApproach && machine.phase() == before &&
             machine.seed().translation() != seed_before) {
@@ -765,6 +805,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   summary["robot_human_contacts"] = contacts.onsets();
   summary["robot_human_contact_s"] = contacts.contact_s();
   summary["seed_proposal"] = proposal ? ProposalJson(*proposal) : nlohmann::json();
+  summary["reproposals"] = reproposals;
 
   const core::JointState state = robot.ReadState();
   summary["robot"] = {{"joints", robot.arm_joint_names()}, {"q", ToStd(state.q)}, {"tcp", PoseJson(tcp())}};

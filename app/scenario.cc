@@ -668,10 +668,11 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
 SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
   const YamlMap map(value, {"camera", "depth_noise_base_m", "depth_noise_quadratic_per_m",
                             "min_range_m", "max_range_m", "noise", "time_s", "view_distance_m",
+                            "repropose_after_s", "max_reproposals",
                             "calibration_translation_sigma_m", "calibration_rotation_sigma_deg",
                             "grasp_translation_sigma_m", "grasp_rotation_sigma_deg", "num_points",
                             "num_rotations", "depths_m", "max_approach_tilt_deg", "top_down",
-                            "antipodal_cone_deg", "max_feasibility_checks", "feasibility_weight"});
+                            "thin_wall_max_m", "antipodal_cone_deg", "max_feasibility_checks", "feasibility_weight"});
   SeedProposalSpec spec;
   if (const auto v = map.Find("camera")) spec.camera = ReadViewCamera(*v);
   twin::WristCameraConfig& d = spec.depth;
@@ -691,6 +692,8 @@ SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
   }
   if (const auto v = map.Find("time_s")) spec.time_s = v->AsDouble(Interval::Closed(0.0, 3600.0));
   if (const auto v = map.Find("view_distance_m")) spec.view_distance_m = v->AsDouble(Interval::Closed(0.0, 1.0));
+  if (const auto v = map.Find("repropose_after_s")) spec.repropose_after_s = v->AsDouble(Interval::Closed(0.0, 3600.0));
+  if (const auto v = map.Find("max_reproposals")) spec.max_reproposals = v->AsInt(Interval::Closed(0, 100));
   if (const auto v = map.Find("calibration_translation_sigma_m")) {
     spec.calibration_translation_sigma_m = v->AsDouble(Interval::Closed(0.0, 0.5));
   }
@@ -711,6 +714,7 @@ SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
     p.max_approach_tilt_deg = v->AsDouble(Interval::OpenClosed(0.0, 180.0));
   }
   if (const auto v = map.Find("top_down")) p.top_down = v->AsBool();
+  if (const auto v = map.Find("thin_wall_max_m")) p.thin_wall_max_m = v->AsDouble(Interval::Closed(0.0, 0.03));
   if (const auto v = map.Find("antipodal_cone_deg")) p.antipodal_cone_deg = v->AsDouble(Interval::OpenClosed(0.0, 90.0));
   if (const auto v = map.Find("max_feasibility_checks")) {
     p.max_feasibility_checks = v->AsInt(Interval::Closed(1, 100000));

@@ -193,6 +193,12 @@ struct SeedProposalSpec {
   /// tracked seed to this distance back along its approach, m (the wrist camera then sees the
   /// object well inside its range); 0: the robot holds while tracking.
   double view_distance_m = 0.2;
+  /// Method vfas: when the state machine has tracked nothing (no estimate above
+  /// grasp.track_min_score) for this long while tracking (the object knocked over or carried
+  /// off after an empty grasp), the scene camera looks again and the attempt restarts from the
+  /// new proposal, at most max_reproposals times, s; 0: never.
+  double repropose_after_s = 2.0;
+  int max_reproposals = 2;
   /// Calibration error of the camera's extrinsics, drawn once per episode: a translation
   /// N(0, σ²) per axis, m, and a rotation about a uniformly random axis through the camera's
   /// target point by an angle N(0, σ²), deg (defaults: ~1 cm and ~3°, a good hand-eye

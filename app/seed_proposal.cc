@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "twin/renderer.h"
@@ -36,8 +38,11 @@ SeedProposalResult ProposeSeed(const SeedProposalSpec& spec, const twin::SimWorl
                                const Eigen::Isometry3d& T_world_base, twin::SceneRenderer& renderer,
                                const twin::SimObject& target, const twin::RenderConfig& render,
                                core::GraspEvaluator& evaluator, const core::GraspFeasibility& feasibility,
-                               std::uint64_t proposer_seed, std::uint64_t error_seed) {
+                               std::uint64_t proposer_seed, std::uint64_t error_seed, int look) {
+  if (look < 0) throw std::invalid_argument("ProposeSeed: look must be >= 0, got " + std::to_string(look));
   const auto start = std::chrono::steady_clock::now();
+  // a later look: the same calibration, new depth noise and planner scatter
+  const std::uint64_t look_seed = look == 0 ? error_seed : DeriveSeed(error_seed, static_cast<std::uint64_t>(look));
   SeedProposalResult r;
   r.time_s = world.time_s();
   twin::CameraView view = twin::MakeViewCamera(spec.camera);
@@ -70,7 +75,7 @@ SeedProposalResult ProposeSeed(const SeedProposalSpec& spec, const twin::SimWorl
   }
 
   // (ideal depth) -> the camera's depth; (true extrinsic) -> the believed one
-  cv::RNG depth_rng(error_seed ^ 0xD1B54A32D192ED03ull);
+  cv::RNG depth_rng(look_seed ^ 0xD1B54A32D192ED03ull);
   r.frame.color = scene_out.color;
   r.frame.depth = scene_out.depth.clone();
   twin::ApplyDepthModel(spec.depth, scene_out.cos_incidence, depth_rng, &r.frame.depth);
@@ -94,7 +99,7 @@ SeedProposalResult ProposeSeed(const SeedProposalSpec& spec, const twin::SimWorl
   if (r.proposal.found) {
     const Eigen::Isometry3d& T_best = r.proposal.best.T_base_grasp;
     const Eigen::Isometry3d G = DrawRigidError(spec.grasp_translation_sigma_m, spec.grasp_rotation_sigma_deg * kRadPerDeg,
-                                               T_best.translation(), error_seed ^ 0x94D049BB133111EBull);
+                                               T_best.translation(), look_seed ^ 0x94D049BB133111EBull);
     r.T_base_seed = G * T_best;
   }
   return r;

@@ -50,14 +50,16 @@ struct SeedProposalResult {
 
 /// Captures the scene from `spec.camera` with `renderer` (which draws `world`), segments
 /// `target`, draws the calibration error and proposes a seed. `proposer_seed` seeds the
-/// proposer's sampling, `error_seed` the calibration and grasp errors. `feasibility` may be
-/// empty. Throws std::invalid_argument on a bad spec, std::runtime_error when the target-only
-/// renderer cannot start.
+/// proposer's sampling, `error_seed` the calibration error, the depth noise and the grasp
+/// error; `look` > 0 is a later look of the same setup (a re-proposal): the same calibration
+/// error, the depth noise and the grasp error drawn anew. `feasibility` may be empty. Throws
+/// std::invalid_argument on a bad spec or a negative `look`, std::runtime_error when the
+/// target-only renderer cannot start.
 SeedProposalResult ProposeSeed(const SeedProposalSpec& spec, const twin::SimWorld& world,
                                const Eigen::Isometry3d& T_world_base, twin::SceneRenderer& renderer,
                                const twin::SimObject& target, const twin::RenderConfig& render,
                                core::GraspEvaluator& evaluator, const core::GraspFeasibility& feasibility,
-                               std::uint64_t proposer_seed, std::uint64_t error_seed);
+                               std::uint64_t proposer_seed, std::uint64_t error_seed, int look = 0);
 
 /// A rigid error drawn as seed_proposal describes: translation N(0, σ_t²) per axis and a
 /// rotation by N(0, σ_r²) about a uniform random axis through `pivot`. Deterministic for `seed`.

@@ -26,6 +26,8 @@ double MillisecondsSince(Clock::time_point start) {
 constexpr double kDeg = std::numbers::pi / 180.0;
 /// A top-down approach closer than this to the one against the normal adds nothing, degrees.
 constexpr double kDistinctApproachDeg = 10.0;
+// The thin-wall rule: how far past the fingers' base a wall may not go on, m.
+constexpr double kRimReachM = 0.02;
 
 void Require(bool ok, const std::string& field, double value, const std::string& rule) {
   if (ok) return;
@@ -71,6 +73,9 @@ void SeedProposerConfig::Validate() const {
               opening_margin_m < hand.opening_half_width_m,
           "opening_margin_m", opening_margin_m, ">= 0 and below the opening half-width");
   Require(min_side_points >= 1, "min_side_points", min_side_points, ">= 1");
+  Require(std::isfinite(thin_wall_max_m) && thin_wall_max_m >= 0.0 &&
+              thin_wall_max_m < hand.opening_half_width_m,
+          "thin_wall_max_m", thin_wall_max_m, ">= 0 and below the opening half-width");
   Require(max_scene_points >= 1, "max_scene_points", max_scene_points, ">= 1");
   Require(batch_crops >= 1, "batch_crops", batch_crops, ">= 1");
   Require(max_feasibility_checks >= 1, "max_feasibility_checks", max_feasibility_checks, ">= 1");
@@ -210,7 +215,7 @@ void SeedProposer::ExtractTarget(const RgbdFrame& frame, const cv::Mat& target_m
   out->num_normals = static_cast<int>(target_points_.size());
 }
 
-bool SeedProposer::IsAntipodal(const Eigen::Isometry3d& T_base_grasp) const {
+bool SeedProposer::IsAntipodal(const Eigen::Isometry3d& T_base_grasp, bool one_sided) const {
   const PandaHandGeometry& h = config_.hand;
   const Eigen::Isometry3d T_grasp_base = T_base_grasp.inverse();
   const Eigen::Matrix3d R_grasp_base = T_grasp_base.linear();
@@ -230,7 +235,42 @@ bool SeedProposer::IsAntipodal(const Eigen::Isometry3d& T_base_grasp) const {
     y_left = std::max(y_left, q.y());
     y_right = std::min(y_right, q.y());
   }
-  if (left < config_.min_side_points || right < config_.min_side_points) return false;
+  const double cos_cone = std::cos(config_.antipodal_cone_deg * kDeg);
+  if (left < config_.min_side_points || right < config_.min_side_points) {
+    // the thin-wall rule: a wall seen from one side, its points a band along the closing axis
+    // whose mean normal (not a cap's) lies within the cone of it, either way
+    if (!one_sided || config_.thin_wall_max_m <= 0.0 || left + right < 2 * config_.min_side_points) return false;
+    // the band between the 10th and 90th percentiles (the depth noise spreads the rest)
+    std::vector<double> ys;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (const SurfacePoint& s : target_points_) {
+      const Eigen::Vector3d q = T_grasp_base * s.p_base;
+      if (!in_slab(q)) continue;
+      ys.push_back(q.y());
+      n += R_grasp_base * s.n_base;
+    }
+    const auto quantile = [&ys](double f) {
+      const auto it = ys.begin() + static_cast<std::ptrdiff_t>(f * static_cast<double>(ys.size() - 1));
+      std::nth_element(ys.begin(), it, ys.end());
+      return *it;
+    };
+    const double y_low = quantile(0.1), y_high = quantile(0.9);
+    if (y_high - y_low > config_.thin_wall_max_m) return false;
+    // a rim within the fingers' reach: the wall must not go on past their base (the palm's way)
+    int beyond = 0;
+    for (const SurfacePoint& s : target_points_) {
+      const Eigen::Vector3d q = T_grasp_base * s.p_base;
+      if (std::abs(q.x()) <= h.finger_half_width_x_m && q.z() < h.finger_z_min_m &&
+          q.z() >= h.finger_z_min_m - kRimReachM && q.y() >= y_low && q.y() <= y_high) {
+        ++beyond;
+      }
+    }
+    if (beyond >= config_.min_side_points) return false;
+    if (n.norm() < 1e-9) return false;
+    n.normalize();
+    const Eigen::Vector2d n_xy(n.x(), n.y());
+    return n_xy.norm() > 0.5 && std::abs(n_xy.y()) / n_xy.norm() >= cos_cone;
+  }
   // the outermost strip of each side: its mean normal, projected on the closing plane, must lie
   // within the cone about the outward closing direction (a normal facing the approach is a cap
   // whose unseen wall runs along z: accepted). Material the fingers would hit is the
@@ -243,7 +283,6 @@ bool SeedProposer::IsAntipodal(const Eigen::Isometry3d& T_base_grasp) const {
     if (q.y() >= y_left - kStripM) n_left += R_grasp_base * s.n_base;
     if (q.y() <= y_right + kStripM) n_right += R_grasp_base * s.n_base;
   }
-  const double cos_cone = std::cos(config_.antipodal_cone_deg * kDeg);
   const auto within_cone = [cos_cone](Eigen::Vector3d n, double outward_sign) {
     if (n.norm() < 1e-9) return false;
     n.normalize();
@@ -271,18 +310,25 @@ void SeedProposer::SampleCandidates(SeedProposal* out) {
     if (config_.top_down && against.dot(down) < cos_distinct) approaches[num_approaches++] = down;
     for (int a = 0; a < num_approaches; ++a) {
       const Eigen::Vector3d& z = approaches[a];
-      // a tangent reference, then the closing axis at num_rotations angles over [0, π)
+      // a tangent reference, then the closing axis at num_rotations angles over [0, π); from
+      // above, also the axis along the normal's part across the approach, the one that
+      // straddles a wall (the thin-wall rule needs it within the cone)
       Eigen::Vector3d t0 = z.cross(Eigen::Vector3d::UnitX());
       if (t0.norm() < 1e-3) t0 = z.cross(Eigen::Vector3d::UnitY());
       t0.normalize();
       const Eigen::Vector3d t1 = z.cross(t0);
-      for (int k = 0; k < config_.num_rotations; ++k) {
+      const bool from_above = z.dot(down) >= cos_distinct;
+      const Eigen::Vector3d n_across = s.n_base - s.n_base.dot(z) * z;
+      const bool across_wall = from_above && config_.thin_wall_max_m > 0.0 && n_across.norm() > 0.5;
+      for (int k = 0; k < config_.num_rotations + (across_wall ? 1 : 0); ++k) {
         const double theta = std::numbers::pi * k / config_.num_rotations;
-        const Eigen::Vector3d y = std::cos(theta) * t0 + std::sin(theta) * t1;
+        const Eigen::Vector3d y = k < config_.num_rotations
+                                      ? Eigen::Vector3d(std::cos(theta) * t0 + std::sin(theta) * t1)
+                                      : Eigen::Vector3d(n_across.normalized());
         for (double depth : config_.depths_m) {
           ++out->num_sampled;
           const Eigen::Isometry3d T = GraspFrame(s.p_base + depth * z, y, z);
-          if (IsAntipodal(T)) candidates_.push_back(T);
+          if (IsAntipodal(T, from_above)) candidates_.push_back(T);
         }
       }
     }

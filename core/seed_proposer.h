@@ -15,7 +15,9 @@
 ///                                max_approach_tilt_deg from straight down the base z) and,
 ///                                with top_down, z = base −z (a mug's rim, a box's edge), the
 ///                                closing axis y at num_rotations angles in the tangent plane
-///                                over [0, π), the TCP at each of depths_m past p along z
+///                                over [0, π) (from straight down, with the thin-wall rule,
+///                                also y along n's part across z: across a wall), the TCP at
+///                                each of depths_m past p along z
 ///   (candidates, target cloud) -> the antipodal test: in the slab the fingers sweep
 ///                                (|x| <= finger half-width, finger z range) inside the opening
 ///                                less opening_margin_m, the target's points must reach both
@@ -24,7 +26,9 @@
 ///                                closing axis (pointing away from the centre): a contact pair
 ///                                inside the friction cone. A normal facing the approach (a cap
 ///                                seen from above, whose walls the camera cannot see) passes;
-///                                material in the fingers' way is the evaluator's to judge.
+///                                material in the fingers' way is the evaluator's to judge. A
+///                                candidate from straight down on a thin wall seen from one
+///                                side passes the thin-wall rule instead (thin_wall_max_m).
 ///   (scene cloud, survivors)  -> crops (GraspCropper) -> Q (GraspEvaluator), in batches
 ///   (best Q first)            -> feasibility f ∈ [0, 1] of the grasp and of its twin turned
 ///                                by π about the approach (the Panda hand is symmetric), the
@@ -67,6 +71,15 @@ struct SeedProposerConfig {
   double antipodal_cone_deg = 30.0;      ///< contact normals within this of the closing axis
   double opening_margin_m = 0.005;       ///< contacts at least this far inside the opening, m
   int min_side_points = 3;               ///< target points needed on each side of the centre
+  /// The thin-wall rule, for the approaches straight down: one view sees a thin wall (a mug's, a
+  /// bowl's) from one side only, so its points in the slab lie on one side of the centre. The
+  /// candidate still passes when the slab's points lie within a band this wide along the
+  /// closing axis (10th to 90th percentile: the wall, its far face hidden behind its near
+  /// one), number at least 2 min_side_points, their mean normal lies within the cone of the
+  /// closing axis, and the wall ends within 2 cm past the fingers' base (a rim the fingers
+  /// reach; else the palm would hit it). The fingers straddle the wall and close on its
+  /// unseen face. 0: both sides must be seen.
+  double thin_wall_max_m = 0.01;
   /// Scene points read around the target for the crops (pixel stride grows to stay within).
   int max_scene_points = 30000;
   int batch_crops = 128;                 ///< crops per evaluator call
@@ -136,7 +149,8 @@ class SeedProposer final {
   void ExtractTarget(const RgbdFrame& frame, const cv::Mat& target_mask, SeedProposal* out);
   // (p, n) -> candidates_ that pass the antipodal test
   void SampleCandidates(SeedProposal* out);
-  bool IsAntipodal(const Eigen::Isometry3d& T_base_grasp) const;
+  // `one_sided`: a wall seen from one side only may pass (the thin-wall rule)
+  bool IsAntipodal(const Eigen::Isometry3d& T_base_grasp, bool one_sided) const;
   // (frame, candidates_) -> quality_
   void Evaluate(const RgbdFrame& frame, SeedProposal* out);
 

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
 
@@ -144,6 +145,54 @@ TEST(EpisodeRunnerTest, BackOffAfterAnEmptyGraspLeavesTheTarget) {
   for (const nlohmann::json& stop : s["control"]["stops"]) EXPECT_NE(stop["phase"], "back_off") << stop.dump();
 }
 
+// The bowl on the turntable: its bounding box reaches the open fingers of every pre-grasp 8 cm
+// above its rim. The loop lets the target between the fingers from the pre-grasp on, so the
+// proposal's feasibility check does too (it used to forbid it there: all 256 checks failed).
+TEST(EpisodeRunnerTest, TheSeedProposalChecksThePreGraspAsTheLoopDoes) {
+  const Scenario scenario = LoadScenario(kSource + "/scenarios/turntable_bowl.yaml",
+                                         {{"turntable.riders[0].radius_m", "0.06"},
+                                          {"seed", "1"},
+                                          {"seed_proposal.thin_wall_max_m", "0"}});  // the candidates of before
+  EpisodeOptions options = Deterministic();
+  options.duration_s = 0.2;
+  options.traces = false;
+  const nlohmann::json s = RunEpisode(scenario, options);
+  EXPECT_TRUE(s["seed_proposal"]["found"].get<bool>()) << s["seed_proposal"].dump();
+  EXPECT_NE(s["outcome"], "no_seed");
+}
+
+// A proposal 10 cm off the can (the global planner's own scatter, 6 cm per axis): the tracker
+// finds nothing around it. After repropose_after_s the scene camera looks again (new scatter,
+// the same calibration) and the attempt restarts from there and succeeds; without it the
+// episode tracks empty space until it times out.
+TEST(EpisodeRunnerTest, AnAttemptThatTracksNothingRestartsFromANewProposal) {
+  std::string yaml = kStaticCan;
+  yaml.replace(yaml.find("seed: 2"), 7, "seed: 3");
+  Scenario scenario = LoadScenarioFromString(yaml, "static_can.yaml");
+  scenario.seed_proposal.grasp_translation_sigma_m = 0.06;
+  EpisodeOptions options;
+  options.duration_s = 12.0;
+  options.traces = false;
+  const nlohmann::json s = RunEpisode(scenario, options);
+  const Eigen::Vector3d can(0.5, 0.05, 0.06);
+  const auto seed_offset = [&can](const nlohmann::json& proposal) {
+    const nlohmann::json& xyz = proposal["seed"]["xyz"];
+    return (Eigen::Vector3d(xyz[0], xyz[1], 0.0) - Eigen::Vector3d(can.x(), can.y(), 0.0)).norm();
+  };
+  ASSERT_TRUE(s["seed_proposal"]["found"].get<bool>());
+  EXPECT_GT(seed_offset(s["seed_proposal"]), 0.09);
+  ASSERT_EQ(s["reproposals"].size(), 1u) << s["reproposals"].dump();
+  EXPECT_NEAR(s["reproposals"][0]["time_s"].get<double>(), 2.0, 0.02);  // repropose_after_s after the start
+  EXPECT_EQ(s["reproposals"][0]["calibration_error_m"], s["seed_proposal"]["calibration_error_m"]);
+  ExpectSuccess(s);
+
+  scenario.seed_proposal.repropose_after_s = 0.0;
+  options.duration_s = 6.0;  // three times the wait
+  const nlohmann::json never = RunEpisode(scenario, options);
+  EXPECT_EQ(never["outcome"], "timeout");
+  EXPECT_TRUE(never["reproposals"].empty());
+}
+
 TEST(EpisodeRunnerTest, WritesTheVideoAndTheJson) {
   const fs::path dir = fs::temp_directory_path() / ("vfas_episode_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -177,7 +226,8 @@ tracker: {adaptive_sampling: false, motion_compensation: false, num_draws: 24, p
 grasp: {mode: static, settle_s: 2.0, reached_iterations: 3, reached_tolerance_deg: 8.0,
         grasp_deadline_s: 30.0}
 seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: [0.02], time_s: 0.5,
-                camera: {eye_m: [1.0, 0.0, 1.0], target_m: [0.5, 0.0, 0.0]}}
+                camera: {eye_m: [1.0, 0.0, 1.0], target_m: [0.5, 0.0, 0.0]}, thin_wall_max_m: 0.005,
+                repropose_after_s: 3.5, max_reproposals: 1}
 )",
                                             "sections.yaml");
   EXPECT_EQ(s.method, EpisodeMethod::kOpenLoop);
@@ -198,6 +248,9 @@ seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: 
   EXPECT_EQ(s.seed_proposal.proposer.depths_m, std::vector<double>{0.02});
   EXPECT_DOUBLE_EQ(s.seed_proposal.time_s, 0.5);
   EXPECT_EQ(s.seed_proposal.camera.eye_m, Eigen::Vector3d(1.0, 0.0, 1.0));
+  EXPECT_DOUBLE_EQ(s.seed_proposal.proposer.thin_wall_max_m, 0.005);
+  EXPECT_DOUBLE_EQ(s.seed_proposal.repropose_after_s, 3.5);
+  EXPECT_EQ(s.seed_proposal.max_reproposals, 1);
 
   // defaults: a scenario with a human is a handover with the paper's 20 s window
   const Scenario handover = LoadScenario(kSource + "/scenarios/handover_bottle.yaml");
@@ -246,6 +299,9 @@ TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
   ExpectScenarioError("grasp: {servo_start_min_score: 1.0}\n", "servo_start_min_score");
   ExpectScenarioError("seed_proposal: {min_range_m: 2.0, max_range_m: 1.0}\n", "must be greater than min_range_m");
   ExpectScenarioError("seed_proposal: {depths_m: []}\n", "seed_proposal.depths_m");
+  ExpectScenarioError("seed_proposal: {thin_wall_max_m: 0.1}\n", "seed_proposal.thin_wall_max_m");
+  ExpectScenarioError("seed_proposal: {repropose_after_s: -1}\n", "seed_proposal.repropose_after_s");
+  ExpectScenarioError("seed_proposal: {max_reproposals: 1.5}\n", "seed_proposal.max_reproposals");
 
   EXPECT_THROW(LatencyModel::Parse("fixed:0ms"), std::invalid_argument);
   EXPECT_THROW(LatencyModel::Parse("fixed:1e-3s"), std::invalid_argument);

@@ -61,6 +61,84 @@ SceneView RenderScene(const TabletopScene& scene, const Isometry3d& T_base_camer
   return view;
 }
 
+/// A camera 0.6 m in front of a wall standing across base x, looking along −x at `height_m`.
+Isometry3d LevelCamera(double height_m) {
+  Isometry3d T = Isometry3d::Identity();
+  T.linear().col(0) = Vector3d(0.0, 1.0, 0.0);   // image right: base +y
+  T.linear().col(1) = Vector3d(0.0, 0.0, -1.0);  // image down: base −z
+  T.linear().col(2) = Vector3d(-1.0, 0.0, 0.0);  // looking along −x
+  T.translation() = Vector3d(1.1, 0.0, height_m);
+  return T;
+}
+
+/// The wall's frame and mask: pixels within 2 mm of the wall, above the table.
+SceneView RenderWall(const synthetic::SceneBox& wall, const Isometry3d& T_base_camera) {
+  SceneView view;
+  view.frame = synthetic::RenderFrame(SceneIntrinsics(), T_base_camera, {wall}, 0.0, 0.0, 0.001, 7, 0.2, 3.0);
+  view.mask = cv::Mat(view.frame.depth.size(), CV_8UC1, cv::Scalar(0));
+  const CameraIntrinsics& k = view.frame.intrinsics;
+  for (int v = 0; v < k.height; ++v) {
+    for (int u = 0; u < k.width; ++u) {
+      const float z = view.frame.depth.at<float>(v, u);
+      if (z <= 0.f) continue;
+      const Vector3d p_base = T_base_camera * Vector3d((u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z);
+      const Vector3d p = wall.T_base_box.inverse() * p_base;
+      if ((p.cwiseAbs() - wall.half_extents_m).maxCoeff() < 0.002 && p_base.z() > 0.004) {
+        view.mask.at<std::uint8_t>(v, u) = 255;
+      }
+    }
+  }
+  return view;
+}
+
+// A mug's or bowl's wall from one side: the camera, below its top, sees the near face only,
+// so no slab has the wall's points on both sides of its centre. The thin-wall rule grasps it
+// from above, the fingers straddling the wall, closing across it.
+TEST(SeedProposerTest, AThinWallSeenFromOneSideIsGraspedFromAboveAcrossIt) {
+  const synthetic::SceneBox wall{synthetic::Pose({0.5, 0.0, 0.03}), {0.0025, 0.04, 0.03}};  // 5 mm thick, 6 cm tall
+  const SceneView view = RenderWall(wall, LevelCamera(0.04));
+  GeometricEvaluator evaluator;
+  SeedProposerConfig config;
+  config.max_approach_tilt_deg = 30.0;  // from above only (the face's own approach is level)
+  config.thin_wall_max_m = 0.0;
+  const SeedProposal both_sides = SeedProposer(config, evaluator).Propose(view.frame, view.mask);
+  EXPECT_GT(both_sides.num_target_pixels, 500);
+  EXPECT_EQ(both_sides.num_antipodal, 0);
+  EXPECT_FALSE(both_sides.found);
+
+  config.thin_wall_max_m = SeedProposerConfig{}.thin_wall_max_m;
+  const SeedProposal proposal = SeedProposer(config, evaluator).Propose(view.frame, view.mask);
+  ASSERT_TRUE(proposal.found);
+  EXPECT_GT(proposal.num_antipodal, 0);
+  for (const ProposedGrasp& g : proposal.ranked) {
+    const Isometry3d& T = g.T_base_grasp;
+    EXPECT_GT(T.linear().col(2).dot(-Vector3d::UnitZ()), std::cos(10.0 * kDeg));  // straight down
+    EXPECT_GT(std::abs(T.linear().col(1).x()), std::cos(30.0 * kDeg));             // across the wall
+    EXPECT_NEAR(T.translation().x(), 0.5025, 0.006);                             // on its near face
+    EXPECT_LT(std::abs(T.translation().y()), 0.04);
+    // the top between the finger tips and (within the noise) the fingers' base, 4.5 cm above
+    EXPECT_LT(T.translation().z(), 0.06);
+    EXPECT_GT(T.translation().z(), 0.06 - 0.045 - 0.005);
+  }
+}
+
+// A wall taller than the fingers: a grasp low on it would put the palm into it, so only grasps
+// within the fingers' reach of its top (seen or not) pass.
+TEST(SeedProposerTest, TheThinWallRuleNeedsTheTopWithinTheFingersReach) {
+  const synthetic::SceneBox wall{synthetic::Pose({0.5, 0.0, 0.1}), {0.0025, 0.04, 0.1}};  // 20 cm tall
+  const SceneView view = RenderWall(wall, LevelCamera(0.1));
+  GeometricEvaluator evaluator;
+  SeedProposerConfig config;
+  config.max_approach_tilt_deg = 30.0;
+  config.num_points = 256;
+  const SeedProposal proposal = SeedProposer(config, evaluator).Propose(view.frame, view.mask);
+  ASSERT_TRUE(proposal.found);
+  for (const ProposedGrasp& g : proposal.ranked) {
+    // the wall may go on at most 2 cm past the fingers' base, 4.5 cm above the TCP
+    EXPECT_GT(g.T_base_grasp.translation().z(), 0.2 - 0.045 - 0.02 - 0.005) << g.T_base_grasp.translation().transpose();
+  }
+}
+
 TEST(SeedProposerTest, ProposesATopGraspOnTheBoxThatTheEvaluatorLikes) {
   const TabletopScene scene;
   const SceneView view = RenderScene(scene, SceneCamera(), 0.001);
@@ -161,6 +239,9 @@ TEST(SeedProposerTest, RejectsBadInput) {
   EXPECT_THROW(SeedProposer(config, evaluator), std::invalid_argument);
   config = {};
   config.feasibility_weight = 1.5;
+  EXPECT_THROW(SeedProposer(config, evaluator), std::invalid_argument);
+  config = {};
+  config.thin_wall_max_m = 0.05;  // wider than the opening's half-width
   EXPECT_THROW(SeedProposer(config, evaluator), std::invalid_argument);
 
   const TabletopScene scene;
