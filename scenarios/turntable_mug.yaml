@@ -26,3 +26,10 @@ turntable:
 judge:
   target: mug
   timeout_s: 20.0
+
+grasp:
+  # As in the handovers: the paper's 0.85 was set on its network's scores; at the pre-grasp of
+  # a moving object ours hover about 0.8, so five in a row above 0.85 kept the arm waiting
+  # there until the episode timed out (the turntable campaign, fixed latency: 13 of 36
+  # grasped with 0.6, 11 with 0.85).
+  reached_min_score: 0.6
