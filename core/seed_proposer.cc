@@ -26,7 +26,7 @@ double MillisecondsSince(Clock::time_point start) {
 constexpr double kDeg = std::numbers::pi / 180.0;
 /// A top-down approach closer than this to the one against the normal adds nothing, degrees.
 constexpr double kDistinctApproachDeg = 10.0;
-// The thin-wall rule: how far past the fingers' base a wall may not go on, m.
+// The thin-wall rule: a wall must end within this distance past the fingers' base, m.
 constexpr double kRimReachM = 0.02;
 
 void Require(bool ok, const std::string& field, double value, const std::string& rule) {
