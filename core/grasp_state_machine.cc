@@ -192,7 +192,7 @@ void GraspStateMachine::Start(double time_s) {
   last_tracked_time_s_ = time_s;
   reached_count_ = 0;
   num_reacquisitions_ = 0;
-  num_empty_grasps_ = 0;
+  num_failed_closes_ = 0;
   object_speed_mps_ = 0.0;
   gripper_->Move(config_.gripper_open_width_m, config_.gripper_open_speed_mps);
 }
@@ -349,18 +349,18 @@ void GraspStateMachine::StepClosing(double time_s, const Eigen::Isometry3d& T_ba
       T_base_goal_ = config_.T_base_retreat;
     }
     EnterPhase(GraspPhase::kLifting, time_s);
-  } else if (!gripper_state.is_moving &&
-             gripper_state.width_m <= config_.empty_grasp_max_width_m) {
-    // nothing in the hand: open, and retry from a safe pose while retries are left
+  } else {
+    // nothing in the hand, or neither holding nor empty in time: open, and retry from a safe
+    // pose while retries are left
+    const bool empty = !gripper_state.is_moving && gripper_state.width_m <= config_.empty_grasp_max_width_m;
+    if (!empty && time_s - phase_start_time_s_ <= config_.close_timeout_s) return;
     gripper_->Move(config_.gripper_open_width_m, config_.gripper_open_speed_mps);
-    ++num_empty_grasps_;
-    if (num_empty_grasps_ > config_.max_empty_grasp_retries) {
-      Finish(GraspOutcome::kEmptyGrasp, time_s);
+    ++num_failed_closes_;
+    if (num_failed_closes_ > config_.max_empty_grasp_retries) {
+      Finish(empty ? GraspOutcome::kEmptyGrasp : GraspOutcome::kCloseTimeout, time_s);
     } else {
       EnterBackOff(time_s, T_base_tcp);
     }
-  } else if (time_s - phase_start_time_s_ > config_.close_timeout_s) {
-    Finish(GraspOutcome::kCloseTimeout, time_s);
   }
 }
 

@@ -42,7 +42,7 @@ enum class GraspOutcome {
   kGraspDeadline,    ///< not grasped within grasp_deadline_s of tracking start (handover)
   kLostTrack,        ///< the track was lost once more than max_reacquisitions allows
   kApproachTimeout,  ///< the open-loop final approach did not reach the grasp in time
-  kCloseTimeout,     ///< the gripper did not report grasped within close_timeout_s
+  kCloseTimeout,     ///< the gripper did not report grasped within close_timeout_s, retries used up
   kEmptyGrasp,       ///< the gripper closed on nothing more often than max_empty_grasp_retries
   kDropped,          ///< the gripper stopped reporting grasped while lifting
 };
@@ -105,7 +105,9 @@ struct GraspStateMachineConfig {
   double close_timeout_s = 3.0;          ///< the gripper must report grasped within this, s
   /// Stopped, not grasped and no wider than this: the close found nothing ("width ≈ 0").
   double empty_grasp_max_width_m = 0.005;
-  int max_empty_grasp_retries = 2;  ///< empty closes that are retried (open, back off, re-track)
+  /// Failed closes that are retried (open, back off, re-track): empty, or neither holding nor
+  /// empty within close_timeout_s (a finger stopped on a mug's rim, the other on nothing).
+  int max_empty_grasp_retries = 2;
 
   /// While lifting, the gripper must stop reporting grasped for this long before the object
   /// counts as dropped: a grasp flag that blinks for a tick (fingers jolted by the arm's
@@ -185,7 +187,8 @@ struct GraspCommand {
 /// | kClosing            | gripper is_grasped                                 | kLifting           | goal ← lift or retreat pose |
 /// | kClosing            | not grasped, not moving, width ≤ empty_grasp_max_width_m, fewer than max_empty_grasp_retries so far | kBackOff | Move(open); goal ← safe pose |
 /// | kClosing            | the same, retries used up                          | kDone, kEmptyGrasp | Move(open); hold |
-/// | kClosing            | t − t_enter > close_timeout_s                      | kDone, kCloseTimeout | hold |
+/// | kClosing            | t − t_enter > close_timeout_s, fewer than max_empty_grasp_retries failed closes so far | kBackOff | Move(open); goal ← safe pose |
+/// | kClosing            | the same, retries used up                          | kDone, kCloseTimeout | Move(open); hold |
 /// | kLifting            | gripper not is_grasped                             | kDone, kDropped    | hold |
 /// | kLifting            | reached (reached_tolerance_*)                      | kDone, kSuccess    | hold |
 /// | kBackOff            | reached (reached_tolerance_*)                      | kTracking          | hold |
@@ -231,7 +234,8 @@ class GraspStateMachine final {
   /// The seed for the tracker's next iteration, base frame.
   const Eigen::Isometry3d& seed() const { return T_base_seed_; }
   int num_reacquisitions() const { return num_reacquisitions_; }
-  int num_empty_grasps() const { return num_empty_grasps_; }
+  /// Failed closes so far: empty, or neither holding nor empty within close_timeout_s.
+  int num_failed_closes() const { return num_failed_closes_; }
 
  private:
   void Start(double time_s);
@@ -264,7 +268,7 @@ class GraspStateMachine final {
   std::optional<double> not_grasped_since_s_;  // kLifting: since when the gripper has not reported grasped
   int reached_count_ = 0;
   int num_reacquisitions_ = 0;
-  int num_empty_grasps_ = 0;
+  int num_failed_closes_ = 0;
 };
 
 }  // namespace vfas::core

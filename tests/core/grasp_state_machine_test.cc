@@ -619,7 +619,7 @@ TEST(GraspStateMachineTest, EmptyCloseOpensBacksOffRetriesThenFails) {
     const RecordingGripper::Call& open = h.gripper.calls.back();
     EXPECT_EQ(open.kind, RecordingGripper::Call::Kind::kMove);
     EXPECT_DOUBLE_EQ(open.first, 0.08);
-    EXPECT_EQ(h.machine.num_empty_grasps(), attempt + 1);
+    EXPECT_EQ(h.machine.num_failed_closes(), attempt + 1);
     if (attempt < 2) {
       ASSERT_EQ(c.phase, GraspPhase::kBackOff);
       ExpectPoseNear(c.T_base_goal, G * Translation3d(0.0, 0.0, -0.10));
@@ -632,18 +632,35 @@ TEST(GraspStateMachineTest, EmptyCloseOpensBacksOffRetriesThenFails) {
   EXPECT_EQ(h.gripper.CountOf(RecordingGripper::Call::Kind::kMove), 4);  // start + 3 empties
 }
 
-TEST(GraspStateMachineTest, ClosingThatNeverReportsGraspedTimesOut) {
-  Harness h;
+// A finger stopped on a mug's rim, the other on nothing: neither holding nor empty. After
+// close_timeout_s the close counts as failed like an empty one: open, back off, re-track, and
+// after the retries kCloseTimeout.
+TEST(GraspStateMachineTest, ClosingThatNeverHoldsIsRetriedThenTimesOut) {
+  Harness h;  // max_empty_grasp_retries = 2
   const Isometry3d G = SomeGrasp();
   h.StartFromSeed(G);
-  h.ServoToClosing(G);
-  const double t_enter = h.entered_s;
-  // stopped on something it does not call grasped: not empty (width > 5 mm), so wait
-  h.gripper_state = GripperState{.width_m = 0.03, .is_moving = false, .is_grasped = false};
-  h.time_s = t_enter + 3.0;
-  EXPECT_EQ(h.Tick(NoEstimate()).phase, GraspPhase::kClosing);
-  h.time_s = t_enter + 3.01;
-  EXPECT_EQ(h.Tick(NoEstimate()).outcome, GraspOutcome::kCloseTimeout);
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    h.gripper_state = OpenGripper();
+    h.ServoToClosing(G);
+    const double t_enter = h.entered_s;
+    // stopped on something it does not call grasped: not empty (width > 5 mm), so wait
+    h.gripper_state = GripperState{.width_m = 0.03, .is_moving = false, .is_grasped = false};
+    h.time_s = t_enter + 2.99;
+    EXPECT_EQ(h.Tick(NoEstimate()).phase, GraspPhase::kClosing);
+    h.time_s = t_enter + 3.01;
+    const GraspCommand c = h.Tick(NoEstimate());
+    EXPECT_EQ(h.gripper.calls.back().kind, RecordingGripper::Call::Kind::kMove);  // opens
+    EXPECT_EQ(h.machine.num_failed_closes(), attempt + 1);
+    if (attempt < 2) {
+      ASSERT_EQ(c.phase, GraspPhase::kBackOff);
+      ExpectPoseNear(c.T_base_goal, G * Translation3d(0.0, 0.0, -0.10));
+      h.gripper_state = OpenGripper();
+      ASSERT_EQ(h.Tick(NoEstimate()).phase, GraspPhase::kTracking);
+    } else {
+      EXPECT_EQ(c.outcome, GraspOutcome::kCloseTimeout);
+    }
+  }
+  EXPECT_EQ(h.gripper.CountOf(RecordingGripper::Call::Kind::kGrasp), 3);
 }
 
 TEST(GraspStateMachineTest, LiftRaisesInBaseFrameAndDetectsADrop) {
