@@ -442,7 +442,6 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   std::int64_t frames_skipped = 0;
   double last_apply_time_s = 0.0;
   ApproachFeedForward approach_feed_forward;
-  double tracked_at_s = 0.0;  // while tracking: the last estimate above track_min_score, or the phase's start
   GraspPhase last_phase = GraspPhase::kDone;
   std::optional<double> tracking_start_s, machine_end_s;
   std::map<std::string, double> phase_s;
@@ -465,7 +464,6 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       machine.StartFromSeed(t, proposal->T_base_seed);
     }
     started = true;
-    tracked_at_s = t;
     last_phase = machine.phase();
     if (machine.phase() == GraspPhase::kTracking) tracking_start_s = t;
   };
@@ -479,7 +477,6 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       }
       if (phase == GraspPhase::kFinalApproach) approach_feed_forward.Start(t);
       if (phase == GraspPhase::kBackOff || phase == GraspPhase::kTracking) predictor.Reset();
-      if (phase == GraspPhase::kTracking) tracked_at_s = t;
       spdlog::info("t = {:.3f} s: {} -> {}", t, core::to_string(last_phase), core::to_string(phase));
       last_phase = phase;
     }
@@ -511,15 +508,16 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   const bool reproposes = !handover_init && method == EpisodeMethod::kVfas &&
                           scenario.seed_proposal.repropose_after_s > 0.0;
   nlohmann::json reproposals = nlohmann::json::array();
+  double last_look_s = 0.0;  // a look that found nothing waits as long again before the next
   const auto maybe_repropose = [&](double t) {
     if (!reproposes || machine.phase() != GraspPhase::kTracking ||
         static_cast<int>(reproposals.size()) >= scenario.seed_proposal.max_reproposals ||
-        t - tracked_at_s < scenario.seed_proposal.repropose_after_s) {
+        t - std::max(machine.last_tracked_time_s(), last_look_s) < scenario.seed_proposal.repropose_after_s) {
       return;
     }
     const SeedProposalResult again = propose(static_cast<int>(reproposals.size()) + 1);
     reproposals.push_back(ProposalJson(again));
-    tracked_at_s = t;  // the next one waits as long again
+    last_look_s = t;
     if (!again.proposal.found) {
       spdlog::info("t = {:.3f} s: nothing tracked; the new proposal found no grasp either", t);
       return;
@@ -566,7 +564,6 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         const GraspPhase before = machine.phase();
         const Eigen::Vector3d seed_before = machine.seed().translation();
         command = machine.Step(t, estimate, tcp(), gripper.ReadState());
-        if (estimate.valid && estimate.score > grasp.config.track_min_score) tracked_at_s = t;
         // a tracked final approach moved the grasp: the feed-forward restarts from it
         if (before == GraspPhase::kFinalApproach && machine.phase() == before &&
             machine.seed().translation() != seed_before) {

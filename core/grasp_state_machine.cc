@@ -253,7 +253,10 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
       }
       break;
     case GraspPhase::kTracking:
-      if (IsTracked(estimate)) T_base_seed_ = estimate.T_base_grasp;
+      if (IsTracked(estimate)) {
+        T_base_seed_ = estimate.T_base_grasp;
+        last_tracked_time_s_ = time_s;
+      }
       if (estimate.valid && estimate.score > config_.servo_start_min_score) {
         T_base_seed_ = estimate.T_base_grasp;
         T_base_goal_ = PreGraspOf(T_base_seed_);
@@ -300,6 +303,7 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
       if (IsTracked(estimate)) T_base_seed_ = estimate.T_base_grasp;
       if (IsWithin(T_base_tcp, T_base_goal_, config_.reached_tolerance_m,
                    config_.reached_tolerance_rad)) {
+        last_tracked_time_s_ = time_s;  // tracking starts afresh
         EnterPhase(GraspPhase::kTracking, time_s);
       }
       break;

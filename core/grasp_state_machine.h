@@ -234,6 +234,9 @@ class GraspStateMachine final {
   /// The seed for the tracker's next iteration, base frame.
   const Eigen::Isometry3d& seed() const { return T_base_seed_; }
   int num_reacquisitions() const { return num_reacquisitions_; }
+  /// In kTracking and kPreGrasp: the time of the last tracked estimate (score above
+  /// track_min_score), or of the phase's start when none has come since.
+  double last_tracked_time_s() const { return last_tracked_time_s_; }
   /// Failed closes so far: empty, or neither holding nor empty within close_timeout_s.
   int num_failed_closes() const { return num_failed_closes_; }
 

@@ -602,6 +602,23 @@ TEST(GraspStateMachineTest, HandoverDeadlineCountsFromTrackingStart) {
   EXPECT_EQ(h.Tick(Estimate(G, 0.6)).outcome, GraspOutcome::kGraspDeadline);
 }
 
+// What a static attempt's re-proposal waits on (app/episode_runner): in kTracking the last
+// tracked estimate, or the start.
+TEST(GraspStateMachineTest, TrackingRemembersWhenItLastTrackedSomething) {
+  Harness h;
+  const Isometry3d G = SomeGrasp();
+  h.time_s = 1.0;
+  h.StartFromSeed(G);
+  EXPECT_DOUBLE_EQ(h.machine.last_tracked_time_s(), 1.0);
+  h.Tick(NoEstimate());
+  h.Tick(Estimate(G, 0.4));  // below track_min_score
+  EXPECT_DOUBLE_EQ(h.machine.last_tracked_time_s(), 1.0);
+  const double t_tracked = h.time_s;
+  ASSERT_EQ(h.Tick(Estimate(G, 0.6)).phase, GraspPhase::kTracking);  // tracked, below servo start
+  h.Tick(NoEstimate());
+  EXPECT_DOUBLE_EQ(h.machine.last_tracked_time_s(), t_tracked);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Closing and lifting
 
