@@ -46,7 +46,7 @@ class RobotPort {
 struct GripperState {
   double width_m = 0.0;     ///< distance between the fingers
   bool is_moving = false;
-  bool is_grasped = false;  ///< closed on something: both fingers touch something that stopped them
+  bool is_grasped = false;  ///< closed on something: both fingers touch something that stopped them (and still touch it, moving or not)
 };
 
 /// A parallel-jaw gripper in the style of the Franka Hand.

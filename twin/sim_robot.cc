@@ -478,6 +478,7 @@ void SimRobot::ResetState(const Eigen::VectorXd& q, double gripper_width_m) {
   gripper_.mode_ = SimGripper::Mode::kMove;
   gripper_.target_width_m_ = gripper_width_m;
   gripper_.stalled_s_ = 0.0;
+  gripper_.latched_ = false;
   // a teleport: move the colliders too (a physics step does that itself)
   btAlignedObjectArray<btQuaternion> world_to_local;
   btAlignedObjectArray<btVector3> local_origin;
@@ -574,6 +575,7 @@ void SimRobot::AfterStep(double /*t_s*/) {
     // faster than the stall speed, but they have nowhere left to go
     const bool stopped = std::abs(gripper_.filtered_speed_mps_) < kFingerStallSpeedMps || FingerWidth() < kClosedWidthM;
     gripper_.stalled_s_ = stopped ? gripper_.stalled_s_ + dt : 0.0;
+    if (gripper_.stalled_s_ >= kGraspSettleS && FingerWidth() >= kClosedWidthM) gripper_.latched_ = true;
   }
 }
 
@@ -642,6 +644,7 @@ void SimGripper::Move(double width_m, double speed_mps) {
   target_width_m_ = std::clamp(width_m, 0.0, max_width_m());
   speed_mps_ = std::clamp(speed_mps, 1e-3, kMaxSpeedMps);
   stalled_s_ = 0.0;
+  latched_ = false;
   robot_->SetFingerTargets(target_width_m_);
 }
 
@@ -654,6 +657,7 @@ void SimGripper::Grasp(double speed_mps, double force_n) {
   speed_mps_ = std::clamp(speed_mps, 1e-3, kMaxSpeedMps);
   force_n_ = std::clamp(force_n, 0.0, kMaxForceN);
   stalled_s_ = 0.0;
+  latched_ = false;
   for (SimRobot::Joint* f : robot_->fingers_) {
     f->mode = SimRobot::Joint::Mode::kForce;
     f->qd_target = -0.5 * speed_mps_;
@@ -669,7 +673,7 @@ core::GripperState SimGripper::ReadState() const {
     return s;
   }
   s.is_moving = stalled_s_ < kGraspSettleS;
-  if (s.is_moving || s.width_m < kClosedWidthM) return s;
+  if ((s.is_moving && !latched_) || s.width_m < kClosedWidthM) return s;
   // grasped: both fingers stopped on something other than the robot (as a Franka Hand reports a
   // grasp when its fingers stop short of closing: it cannot tell an object from a hand)
   const auto touching = [&](int finger) {

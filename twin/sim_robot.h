@@ -58,6 +58,10 @@ class SimGripper final : public core::GripperPort {
   double force_n_ = 0.0;
   double stalled_s_ = 0.0;  // how long the fingers have been stopped while grasping
   double filtered_speed_mps_ = 0.0;  // sum of the fingers' speeds, low-passed
+  // the grasp has stopped on something once: from then on it holds while the fingers touch,
+  // moving or not (an object turning in the fingers), as a Franka Hand's is_grasped stays true
+  // while the width is within the grasp command's epsilon band
+  bool latched_ = false;
 };
 
 /// The arm + gripper in the twin. Implements core::RobotPort for the arm joints.

@@ -253,6 +253,55 @@ TEST(SimRobotTest, FingerPadsHoldABottleGraspedOffItsCentreLevel) {
   EXPECT_LT(tilt_deg, 15.0) << "the bottle swung about the closing axis";
 }
 
+TEST(SimRobotTest, AGraspHoldsWhileTheObjectTurnsInTheFingers) {
+  // the catalogue bowl pinched at its rim from straight down, the TCP 1.5 cm below the rim:
+  // its 30° flared wall meets the pads at two edges, and lifted it turns about 30° in the
+  // fingers until the wall lies flat against them; the fingers close on it as it turns. A
+  // Franka Hand keeps reporting the grasp while the width stays in its epsilon band, and so
+  // must the twin, or the state machine takes the turning for a drop
+  TwinScene kinematics({}, {}, NoTable(), {});
+  kinematics.robot().ResetState(kReady, 0.08);
+  const Eigen::Isometry3d T_tcp = kinematics.robot().T_world_link("panda_hand_tcp");
+  const Eigen::Vector3d y_closing = T_tcp.linear().col(1);
+  const Eigen::Vector3d radial = Eigen::Vector3d(y_closing.x(), y_closing.y(), 0.0).normalized();
+  const double rim_radius = 0.078, rim_height = 0.055;  // the rim's middle, as the tracker grasps it
+  Eigen::Isometry3d T_world_bowl = Eigen::Isometry3d::Identity();
+  T_world_bowl.translation() = T_tcp.translation() - rim_radius * radial - Eigen::Vector3d(0, 0, rim_height - 0.015);
+  TableConfig pedestal;
+  pedestal.size_m = {0.3, 0.3, 0.05};
+  pedestal.top_center_m = T_world_bowl.translation();
+
+  TwinScene scene({}, {}, pedestal, {});
+  SimWorld& world = scene.world();
+  SimRobot& robot = scene.robot();
+  SimObject& bowl = world.AddObject("bowl", MakeCatalogObject("bowl"), T_world_bowl);
+  world.StepFor(0.5);
+  robot.gripper().Grasp(0.1, 40.0);
+  world.StepFor(0.8);
+  ASSERT_TRUE(robot.gripper().ReadState().is_grasped) << "width " << robot.gripper().ReadState().width_m;
+  const double width_grasped = robot.gripper().ReadState().width_m;
+
+  // lift 20 cm in 2 s: the grasp reported throughout, bar contacts that blink for a step or
+  // two as the wall slides over the pads' edges (the state machine needs 0.2 s for a drop)
+  const Vector7d q_start = robot.q();
+  const Vector7d q_lifted = PitchIk(kinematics.robot(), q_start, T_tcp.translation() + Eigen::Vector3d(0, 0, 0.2));
+  int run_not_grasped = 0, longest_not_grasped = 0;
+  for (int step = 0; step <= 2000; ++step) {
+    const double s = step / 2000.0;
+    robot.CommandJointPositions(q_start + (3 * s * s - 2 * s * s * s) * (q_lifted - q_start));
+    world.Step();
+    run_not_grasped = robot.gripper().ReadState().is_grasped ? 0 : run_not_grasped + 1;
+    longest_not_grasped = std::max(longest_not_grasped, run_not_grasped);
+  }
+  world.StepFor(0.5);
+  EXPECT_LE(longest_not_grasped * world.time_step_s(), 0.01);
+  EXPECT_TRUE(robot.gripper().ReadState().is_grasped);
+  EXPECT_GT(bowl.T_world_object().translation().z() - T_world_bowl.translation().z(), 0.15) << "lifted";
+  const double tilt_deg = std::acos(std::clamp(bowl.T_world_object().linear()(2, 2), -1.0, 1.0)) * 180.0 / M_PI;
+  EXPECT_GT(tilt_deg, 20.0) << "the bowl turned in the fingers";
+  EXPECT_LT(robot.gripper().ReadState().width_m, width_grasped - 0.003) << "the fingers closed as it turned";
+}
+
 TEST(SimRobotTest, GripperClosingOnNothingIsNotAGrasp) {
   TwinScene scene({}, {}, NoTable(), {});
   scene.robot().gripper().Grasp(0.1, 40.0);
