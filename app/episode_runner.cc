@@ -308,17 +308,21 @@ nlohmann::json ProposalJson(const SeedProposalResult& r) {
 /// The planner's IK feasibility of a grasp: the smallest distance from the joint limits of the
 /// best collision-free IK solutions of the grasp, its pre-grasp and (view_distance_m > 0) the
 /// pose the robot views it from; nullopt when one of them has none. Collision-free as the loop
-/// checks it there (TargetMayTouch): the target may be between the fingers from the pre-grasp
-/// on (a bowl's or a mug's bounding box reaches the open fingers 8 cm above its rim); the
-/// viewing pose keeps clear of it.
-core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, const planner::CollisionWorld& world,
-                                       const Eigen::VectorXd& q_now, double pregrasp_offset_m, double view_distance_m) {
-  return [&kinematics, &world, q_now, pregrasp_offset_m,
+/// checks it there (TargetMayTouch, ClosingIn): the pre-grasp in the `far` world, the target
+/// allowed between the fingers (a bowl's or a mug's bounding box reaches the open fingers 8 cm
+/// above its rim); the grasp in the `near` world of the final approach (the target left out,
+/// the scene's margin final_scene_margin_m: a bowl's rim grasp brings the fingertips within
+/// 2 cm of the turntable's disc); the viewing pose in `far`, clear of the target.
+core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, const planner::CollisionWorld& far,
+                                       const planner::CollisionWorld& near, const Eigen::VectorXd& q_now,
+                                       double pregrasp_offset_m, double view_distance_m) {
+  return [&kinematics, &far, &near, q_now, pregrasp_offset_m,
           view_distance_m](const Eigen::Isometry3d& T_base_grasp) -> std::optional<double> {
     planner::IkOptions options;
     options.num_random_seeds = 4;
     options.max_solutions = 3;
-    const auto best_valid = [&](const Eigen::Isometry3d& T, planner::TargetContact contact,
+    const auto best_valid = [&](const planner::CollisionWorld& world, const Eigen::Isometry3d& T,
+                                planner::TargetContact contact,
                                 std::span<const Eigen::VectorXd> seeds) -> std::optional<planner::IkSolution> {
       for (const planner::IkSolution& s : kinematics.SolveIk(T, seeds, options)) {  // best first
         if (world.IsValid(s.q, contact)) return s;
@@ -326,15 +330,15 @@ core::GraspFeasibility MakeFeasibility(const planner::Kinematics& kinematics, co
       return std::nullopt;
     };
     const Eigen::VectorXd seeds[] = {q_now};
-    const auto pre = best_valid(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -pregrasp_offset_m),
+    const auto pre = best_valid(far, T_base_grasp * Eigen::Translation3d(0.0, 0.0, -pregrasp_offset_m),
                                 planner::TargetContact::kBetweenFingers, seeds);
     if (!pre) return std::nullopt;
     const Eigen::VectorXd grasp_seeds[] = {pre->q, q_now};
-    const auto grasp = best_valid(T_base_grasp, planner::TargetContact::kBetweenFingers, grasp_seeds);
+    const auto grasp = best_valid(near, T_base_grasp, planner::TargetContact::kBetweenFingers, grasp_seeds);
     if (!grasp) return std::nullopt;
     double score = std::min(pre->limit_score, grasp->limit_score);
     if (view_distance_m > 0.0) {
-      const auto view = best_valid(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -view_distance_m),
+      const auto view = best_valid(far, T_base_grasp * Eigen::Translation3d(0.0, 0.0, -view_distance_m),
                                    planner::TargetContact::kForbidden, seeds);
       if (!view) return std::nullopt;
       score = std::min(score, view->limit_score);
@@ -496,11 +500,13 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
 
   // the scene camera's proposal at the world's time now; `attempt` > 0: a re-proposal
   const auto propose = [&](int attempt) {
+    planner_scene.Update();  // both worlds as the scene is now
+    planner_scene_near.Update();
     const std::uint64_t proposer_seed = attempt == 0 ? DeriveSeed(seed, kProposerSeedStream)
                                                      : DeriveSeed(DeriveSeed(seed, kProposerSeedStream), attempt);
     return ProposeSeed(scenario.seed_proposal, world, robot.T_world_base(), renderer, target, scenario.render,
                        *evaluator,
-                       MakeFeasibility(kinematics, collision, robot.q(), grasp.config.pregrasp_offset_m,
+                       MakeFeasibility(kinematics, collision, collision_near, robot.q(), grasp.config.pregrasp_offset_m,
                                        closes_in_to_view ? scenario.seed_proposal.view_distance_m : 0.0),
                        proposer_seed, DeriveSeed(seed, kCalibrationSeedStream), attempt);
   };

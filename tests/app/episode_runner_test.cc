@@ -161,6 +161,24 @@ TEST(EpisodeRunnerTest, TheSeedProposalChecksThePreGraspAsTheLoopDoes) {
   EXPECT_NE(s["outcome"], "no_seed");
 }
 
+// The grasp itself is checked in the final approach's world (the target left out, the scene's
+// margin final_scene_margin_m): a rim grasp on the turntable's bowl brings the fingertips
+// within the far world's 2 cm of the disc, and with that margin all 256 checks failed here.
+TEST(EpisodeRunnerTest, TheSeedProposalChecksTheGraspAsTheFinalApproachDoes) {
+  const Scenario scenario = LoadScenario(kSource + "/scenarios/turntable_bowl.yaml",
+                                         {{"turntable.riders[0].radius_m", "0.10"}, {"seed", "1"}});
+  EpisodeOptions options = Deterministic();
+  options.duration_s = 0.2;
+  options.traces = false;
+  const nlohmann::json s = RunEpisode(scenario, options);
+  ASSERT_TRUE(s["seed_proposal"]["found"].get<bool>()) << s["seed_proposal"].dump();
+  EXPECT_NE(s["outcome"], "no_seed");
+  // a rim grasp from above, its TCP below the rim (5.5 cm above the 5 cm disc)
+  const nlohmann::json& xyz = s["seed_proposal"]["best"]["pose"]["xyz"];
+  EXPECT_LT(xyz[2].get<double>(), 0.105);
+  EXPECT_GT(xyz[2].get<double>(), 0.06);
+}
+
 // A proposal 10 cm off the can (the global planner's own scatter, 6 cm per axis): the tracker
 // finds nothing around it. After repropose_after_s the scene camera looks again (new scatter,
 // the same calibration) and the attempt restarts from there and succeeds; without it the
