@@ -403,11 +403,16 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   PlannerScene planner_scene_near(scenario, scene, &collision_near, false);
   HumanContactCounter contacts(world, robot, scene.human());
   GripperSelfFilter self_filter;
-  // candidates whose gripper would pass through the hand holding the object lose
+  // candidates whose gripper would pass through the hand holding the object, or reach into one
+  // of the target's neighbours (the near world leaves the target out), lose
+  core::VfasTracker::CandidatePenalty penalty =
+      ObjectClearancePenalty(collision_near, scenario.tracker.object_penalty, grasp.config.pregrasp_offset_m);
   if (scene.human()) {
-    tracker.SetCandidatePenalty(
-        HumanClearancePenalty(collision, scenario.tracker.human_penalty, grasp.config.pregrasp_offset_m));
+    penalty = SumOfPenalties(
+        HumanClearancePenalty(collision, scenario.tracker.human_penalty, grasp.config.pregrasp_offset_m),
+        std::move(penalty));
   }
+  tracker.SetCandidatePenalty(std::move(penalty));
 
   std::unique_ptr<EpisodeVideo> video;
   std::unique_ptr<twin::SimWristCamera> video_wrist;  // its own noise: the video never changes the run
@@ -684,8 +689,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                                                                               : planner::TargetContact::kForbidden;
       // (contact mode) -> the wrapper: a switch restarts the other from the measured state
       const bool near = started && ClosingIn(machine.phase(), g.is_grasped);
-      planner_scene.Update();  // also while near: the tracker's candidate penalty reads its human
-      if (near) planner_scene_near.Update();
+      planner_scene.Update();  // both, near or not: the tracker's candidate penalties read them
+      planner_scene_near.Update();
       const Clock::time_point tick_start = Clock::now();
       const planner::TickResult result =
           wrappers.Tick(near, T_base_goal, robot.ReadState(), control_dt, tick);

@@ -79,20 +79,45 @@ planner::TickResult LoopWrappers::Tick(bool near, const Eigen::Isometry3d& T_bas
   return (near ? near_ : far_).Tick(T_base_goal, measured, dt_s, options);
 }
 
-core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
-                                                          const HumanPenaltySpec& spec, double pregrasp_offset_m) {
-  return [&world, spec, pregrasp_offset_m](const Eigen::Isometry3d& T_base_grasp) {
-    if (spec.weight <= 0.0 || world.human_capsules().empty()) return 0.0;
+namespace {
+
+// spec.weight × the largest shortfall of `clearance` at the grasp, halfway back and at the
+// pre-grasp (ClearancePenaltySpec); `applies` false: no penalty (nothing to keep clear of)
+template <typename Clearance, typename Applies>
+core::VfasTracker::CandidatePenalty ClearancePenalty(const ClearancePenaltySpec& spec, double pregrasp_offset_m,
+                                                     Clearance clearance, Applies applies) {
+  return [spec, pregrasp_offset_m, clearance, applies](const Eigen::Isometry3d& T_base_grasp) {
+    if (spec.weight <= 0.0 || !applies()) return 0.0;
     const auto shortfall = [&](double back_m, double needed_m) {
-      const double clearance =
-          world.ToolClearanceToHuman(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -back_m));
-      return std::max(0.0, 1.0 - clearance / needed_m);
+      const double c = clearance(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -back_m));
+      return std::max(0.0, 1.0 - c / needed_m);
     };
     const double worst = std::max({shortfall(0.0, spec.grasp_clearance_m),
                                    shortfall(0.5 * pregrasp_offset_m, spec.grasp_clearance_m),
                                    shortfall(pregrasp_offset_m, spec.pregrasp_clearance_m)});
     return spec.weight * worst;
   };
+}
+
+}  // namespace
+
+core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
+                                                          const ClearancePenaltySpec& spec, double pregrasp_offset_m) {
+  return ClearancePenalty(
+      spec, pregrasp_offset_m, [&world](const Eigen::Isometry3d& T) { return world.ToolClearanceToHuman(T); },
+      [&world] { return !world.human_capsules().empty(); });
+}
+
+core::VfasTracker::CandidatePenalty ObjectClearancePenalty(const planner::CollisionWorld& world,
+                                                           const ClearancePenaltySpec& spec, double pregrasp_offset_m) {
+  return ClearancePenalty(
+      spec, pregrasp_offset_m, [&world](const Eigen::Isometry3d& T) { return world.ToolClearanceToObjects(T); },
+      [] { return true; });
+}
+
+core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,
+                                                   core::VfasTracker::CandidatePenalty b) {
+  return [a = std::move(a), b = std::move(b)](const Eigen::Isometry3d& T) { return a(T) + b(T); };
 }
 
 void ApproachFeedForward::Start(double time_s) {

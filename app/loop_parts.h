@@ -76,7 +76,16 @@ class LoopWrappers final {
 /// clear one; the planner would stop the arm short of it. `world` must outlive the penalty and
 /// is read when the tracker steps (its human capsules as last set).
 core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
-                                                          const HumanPenaltySpec& spec, double pregrasp_offset_m);
+                                                          const ClearancePenaltySpec& spec, double pregrasp_offset_m);
+/// The same against the objects of `world` (CollisionWorld::ToolClearanceToObjects), which is
+/// to be the final approach's world that leaves the target out: in clutter a grasp whose
+/// gripper reaches into a neighbour, or whose pre-grasp is within the planner's scene margin of
+/// one, loses to a clear one (the planner found no way to it or stopped the arm short of it).
+core::VfasTracker::CandidatePenalty ObjectClearancePenalty(const planner::CollisionWorld& world,
+                                                           const ClearancePenaltySpec& spec, double pregrasp_offset_m);
+/// Both: their sum.
+core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,
+                                                   core::VfasTracker::CandidatePenalty b);
 
 /// The motion predictor's feed-forward of the goal from the final approach on (the goal is the
 /// grasp the state machine last took from the tracker; Start again whenever it takes a new one):

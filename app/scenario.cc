@@ -496,7 +496,8 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
                             "good_score", "noise_copies", "noise_stddev_m", "points_per_crop",
                             "loop_period_s", "max_depth_samples", "motion_radius_m",
                             "filter_min_cutoff_hz", "filter_beta", "human_penalty",
-                            "human_grasp_clearance_m", "human_pregrasp_clearance_m"});
+                            "human_grasp_clearance_m", "human_pregrasp_clearance_m", "object_penalty",
+                            "object_grasp_clearance_m", "object_pregrasp_clearance_m"});
   TrackerSpec spec;
   core::VfasTrackerConfig& c = spec.config;
   const auto evaluator = map.Find("evaluator");
@@ -553,6 +554,13 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   }
   if (const auto v = map.Find("human_pregrasp_clearance_m")) {
     spec.human_penalty.pregrasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
+  }
+  if (const auto v = map.Find("object_penalty")) spec.object_penalty.weight = v->AsDouble(Interval::Closed(0.0, 10.0));
+  if (const auto v = map.Find("object_grasp_clearance_m")) {
+    spec.object_penalty.grasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
+  }
+  if (const auto v = map.Find("object_pregrasp_clearance_m")) {
+    spec.object_penalty.pregrasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
   }
   if (const auto v = map.Find("num_draws")) c.sampler.nominal_draws = v->AsInt(Interval::Closed(1, 1000));
   if (const auto v = map.Find("translation_range_m")) {

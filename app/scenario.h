@@ -125,13 +125,13 @@ enum class PredictorKind {
 };
 
 /// `tracker:`: the VFAS tracker, its evaluator and the motion predictor.
-/// The tracker's candidate penalty near a person (HumanClearancePenalty, app/loop_parts.h):
+/// A tracker candidate penalty for the gripper's clearance (ClearancePenalty, app/loop_parts.h):
 /// what the evaluator cannot see in a crop is whether the gripper, at the grasp and on its way
-/// in, stays clear of the hand that holds the object.
-struct HumanPenaltySpec {
+/// in, stays clear of the hand that holds the object, or of the target's neighbours.
+struct ClearancePenaltySpec {
   double weight = 1.0;                 ///< score subtracted at zero clearance (0: off)
   double grasp_clearance_m = 0.01;     ///< needed at the grasp and halfway to the pre-grasp, m
-  double pregrasp_clearance_m = 0.04;  ///< needed at the pre-grasp, m (the planner's human margin)
+  double pregrasp_clearance_m = 0.04;  ///< needed at the pre-grasp, m
 };
 
 struct TrackerSpec {
@@ -150,8 +150,12 @@ struct TrackerSpec {
   double predictor_acceleration_mps2 = 1.0;
   /// Kalman: measurement noise of the tracked position, m.
   double predictor_measurement_m = 0.005;
-  /// Applied when the scene has a human (handovers).
-  HumanPenaltySpec human_penalty;
+  /// Applied when the scene has a human (handovers); the pre-grasp needs the planner's human
+  /// margin.
+  ClearancePenaltySpec human_penalty{1.0, 0.01, 0.04};
+  /// Against the objects other than the target (clutter); the pre-grasp needs the planner's
+  /// scene margin, the grasp a little more than the final approach's 5 mm.
+  ClearancePenaltySpec object_penalty{1.0, 0.01, 0.02};
 };
 
 /// Whether an episode starts as a handover or from a seed proposal.

@@ -132,7 +132,7 @@ BENCHMARK(BM_Clearance_HandoverScene_FreeConfigs);
 void BM_HumanClearancePenalty_49Candidates(benchmark::State& state) {
   planner::CollisionWorld world(Panda());
   AddHandoverScene(&world);
-  const auto penalty = app::HumanClearancePenalty(world, app::HumanPenaltySpec{}, 0.08);
+  const auto penalty = app::HumanClearancePenalty(world, app::TrackerSpec{}.human_penalty, 0.08);
   const Eigen::Isometry3d T_tcp = Panda().ForwardKinematics(Ready());
   const Eigen::Vector3d p_bottle = T_tcp.translation() + Eigen::Vector3d(0.25, 0.0, -0.10);
   std::mt19937_64 rng(4);

@@ -618,4 +618,37 @@ std::vector<Capsule> CollisionWorld::RobotCapsulesAt(const Eigen::Ref<const Eige
   return capsules;
 }
 
+double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool) const {
+  CheckRigid(T_base_tool, "CollisionWorld::ToolClearanceToObjects: T_base_tool");
+  double clearance = std::numeric_limits<double>::infinity();
+  for (const Capsule& tool : tool_capsules_) {
+    const Eigen::Vector3d a = T_base_tool * tool.p0_m;
+    const Eigen::Vector3d b = T_base_tool * tool.p1_m;
+    for (const EnvCapsule& o : scene_->object_capsules) {
+      clearance = std::min(clearance, std::max(0.0, CapsuleDistance(a, b, tool.radius_m, o.a, o.b, o.radius)));
+    }
+    for (const EnvBox& box : scene_->object_boxes) {
+      const std::optional<double> quick =
+          BoxQuickDistance(box, a, b, tool.radius_m, std::isinf(clearance) ? 1e9 : clearance);
+      double d = 0.0;
+      if (quick) {
+        d = *quick;
+      } else {
+        // FCL's capsule: centred, along its z
+        const Eigen::Vector3d axis = b - a;
+        const double length = axis.norm();
+        Eigen::Isometry3d T_base_capsule = Eigen::Isometry3d::Identity();
+        T_base_capsule.translation() = 0.5 * (a + b);
+        if (length > 1e-12) T_base_capsule.linear() = RotationZTo(axis / length);
+        const fcl::Capsuled capsule(tool.radius_m, length);
+        fcl::DistanceRequestd request;
+        fcl::DistanceResultd result;
+        d = fcl::distance(&capsule, T_base_capsule, &box.fcl_box, box.T_base_box, request, result);
+      }
+      clearance = std::min(clearance, std::max(0.0, d));
+    }
+  }
+  return clearance;
+}
+
 }  // namespace vfas::planner

@@ -174,6 +174,10 @@ class CollisionWorld final {
   /// the hand holding the object?) in microseconds. Throws std::invalid_argument on a
   /// non-rigid or non-finite pose.
   double ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool) const;
+  /// The same to the nearest object (the boxes and capsules set with SetObject; a world that
+  /// leaves the grasp target out, as the final approach's does, scores a grasp against the
+  /// target's neighbours), m; infinity without objects. Throws as ToolClearanceToHuman.
+  double ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool) const;
 
   /// The robot's capsules at `q` (no margin), in config().robot order.
   std::vector<Capsule> RobotCapsulesAt(const Eigen::Ref<const Eigen::VectorXd>& q) const;

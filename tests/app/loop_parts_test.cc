@@ -38,7 +38,7 @@ class HumanClearancePenaltyTest : public ::testing::Test {
 };
 
 TEST_F(HumanClearancePenaltyTest, ScalesWithTheShortfallAtTheGraspAndThePreGrasp) {
-  const HumanPenaltySpec spec;  // weight 1, 1 cm at the grasp, 4 cm at the pre-grasp
+  const ClearancePenaltySpec spec = TrackerSpec{}.human_penalty;  // weight 1, 1 cm at the grasp, 4 cm at the pre-grasp
   const auto penalty = HumanClearancePenalty(world_, spec, kPreGraspOffsetM);
   const Eigen::Isometry3d T = Grasp();
   EXPECT_EQ(penalty(T), 0.0) << "no human";
@@ -60,7 +60,7 @@ TEST_F(HumanClearancePenaltyTest, ScalesWithTheShortfallAtTheGraspAndThePreGrasp
 }
 
 TEST_F(HumanClearancePenaltyTest, ThePreGraspNeedsTheWiderClearance) {
-  HumanPenaltySpec spec;
+  ClearancePenaltySpec spec = TrackerSpec{}.human_penalty;
   spec.weight = 2.0;
   const auto penalty = HumanClearancePenalty(world_, spec, kPreGraspOffsetM);
   const Eigen::Isometry3d T = Grasp();
@@ -77,6 +77,26 @@ TEST_F(HumanClearancePenaltyTest, ThePreGraspNeedsTheWiderClearance) {
   // weight 0: off
   spec.weight = 0.0;
   EXPECT_EQ(HumanClearancePenalty(world_, spec, kPreGraspOffsetM)(T), 0.0);
+}
+
+TEST_F(HumanClearancePenaltyTest, TheObjectPenaltyScoresTheNeighboursAndAddsToTheHumans) {
+  const ClearancePenaltySpec spec = TrackerSpec{}.object_penalty;  // weight 1, 1 cm / 2 cm
+  const auto objects = ObjectClearancePenalty(world_, spec, kPreGraspOffsetM);
+  const Eigen::Isometry3d T = Grasp();
+  EXPECT_EQ(objects(T), 0.0) << "no objects";
+  // a neighbour 3.5 cm beyond the TCP along the approach: 8.4 mm clear at the grasp, 1 cm needed
+  const Eigen::Vector3d p = T * Eigen::Vector3d(0.0, 0.0, 0.035);
+  world_.SetObject(2, planner::Capsule{p, p, 0.01});
+  EXPECT_NEAR(objects(T), 1.0 - 0.0084 / 0.01, 1e-9);
+  // the human's penalty does not see it; the sum adds the two
+  const auto human = HumanClearancePenalty(world_, TrackerSpec{}.human_penalty, kPreGraspOffsetM);
+  EXPECT_EQ(human(T), 0.0);
+  PutHumanAt(T.translation());  // between the fingers: the human penalty's whole weight
+  EXPECT_NEAR(SumOfPenalties(human, objects)(T), 1.0 + (1.0 - 0.0084 / 0.01), 1e-9);
+  // weight 0: off
+  ClearancePenaltySpec off = spec;
+  off.weight = 0.0;
+  EXPECT_EQ(ObjectClearancePenalty(world_, off, kPreGraspOffsetM)(T), 0.0);
 }
 
 TEST(ApproachFeedForwardTest, TheGoalMovesWithTheEstimateAndStopsWithIt) {

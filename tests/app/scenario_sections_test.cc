@@ -35,6 +35,7 @@ TEST(ScenarioSectionsTest, BadSectionsNameLineAndKey) {
   ExpectError(kCan + "human: {object: can, grip_rigid: true, grip_stiffness_npm: 500}\n", "human.grip_stiffness_npm",
               "a rigid grip (grip_rigid: true) takes no stiffness");
   ExpectError(kCan + "tracker: {evaluator: geometric, human_penalty: -1}\n", "tracker.human_penalty", "out of range [0, 10]");
+  ExpectError(kCan + "tracker: {object_pregrasp_clearance_m: 0}\n", "tracker.object_pregrasp_clearance_m", "out of range");
   ExpectError(kCan + "tracker: {evaluator: geometric, human_grasp_clearance_m: 0}\n", "tracker.human_grasp_clearance_m",
               "out of range (0, 0.5]");
 }
@@ -46,6 +47,9 @@ TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
   EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.weight, 1.0);
   EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.grasp_clearance_m, 0.01);
   EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.pregrasp_clearance_m, 0.04);
+  EXPECT_DOUBLE_EQ(defaults.tracker.object_penalty.weight, 1.0);
+  EXPECT_DOUBLE_EQ(defaults.tracker.object_penalty.grasp_clearance_m, 0.01);
+  EXPECT_DOUBLE_EQ(defaults.tracker.object_penalty.pregrasp_clearance_m, 0.02);
   const Scenario rigid = LoadScenarioFromString(
       kCan + "human: {object: can, grip_rigid: true, grip_damping_nspm: 5}\n"
              "tracker: {evaluator: geometric, human_penalty: 0, human_pregrasp_clearance_m: 0.06}\n",

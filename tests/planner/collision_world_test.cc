@@ -211,6 +211,48 @@ TEST_F(CollisionWorldTest, ToolClearanceToHumanPlacesTheHandAtAPoseWithoutIk) {
   EXPECT_THROW(world.ToolClearanceToHuman(bad), std::invalid_argument);
 }
 
+TEST_F(CollisionWorldTest, ToolClearanceToObjectsMeasuresTheNeighbours) {
+  CollisionWorld world(kinematics_);
+  const Eigen::VectorXd q = PandaReady();
+  const Eigen::Isometry3d T_ready = kinematics_.ForwardKinematics(q);
+  EXPECT_TRUE(std::isinf(world.ToolClearanceToObjects(T_ready)));  // no objects
+  // a capsule object: as the human test, 5 cm ahead of the TCP
+  const Eigen::Vector3d ahead = T_ready * Eigen::Vector3d(0.0, 0.0, 0.05);
+  world.SetObject(3, Capsule{ahead, ahead, 0.01});
+  EXPECT_NEAR(world.ToolClearanceToObjects(T_ready), 0.0534 - 0.02 - 0.01, 1e-9);
+  world.RemoveObject(3);
+
+  // boxes turned at random near the hand, against the tool-fixed capsules sampled densely
+  // (the point-box distance in closed form): FCL's capsule-box distance where the quick test
+  // cannot decide
+  const std::vector<Capsule> placed = world.RobotCapsulesAt(q);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 30; ++trial) {
+    Box box;
+    box.T_base_box = Eigen::Translation3d(T_ready.translation() + 0.12 * Eigen::Vector3d(u(rng), u(rng), u(rng))) *
+                     Eigen::AngleAxisd(3.0 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized());
+    box.size_m = Eigen::Vector3d(0.02 + 0.03 * std::abs(u(rng)), 0.02 + 0.03 * std::abs(u(rng)), 0.02 + 0.03 * std::abs(u(rng)));
+    world.SetObject(5, box);
+    const Eigen::Isometry3d T_box_base = box.T_base_box.inverse();
+    double expected = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < placed.size(); ++k) {
+      const RobotCapsule& part = world.config().robot[k];
+      if (part.link != "panda_link7" && part.link != "panda_hand") continue;
+      if (part.region == RobotRegion::kTargetPalm) continue;
+      for (int i = 0; i <= 2000; ++i) {
+        const Eigen::Vector3d p = T_box_base * (placed[k].p0_m + (i / 2000.0) * (placed[k].p1_m - placed[k].p0_m));
+        const Eigen::Vector3d outside = (p.cwiseAbs() - 0.5 * box.size_m).cwiseMax(0.0);
+        expected = std::min(expected, std::max(0.0, outside.norm() - placed[k].radius_m));
+      }
+    }
+    EXPECT_NEAR(world.ToolClearanceToObjects(T_ready), expected, 2e-4) << "trial " << trial;
+  }
+  Eigen::Isometry3d bad = T_ready;
+  bad.translation().y() = std::nan("");
+  EXPECT_THROW(world.ToolClearanceToObjects(bad), std::invalid_argument);
+}
+
 TEST_F(CollisionWorldTest, TargetMayEnterBetweenTheFingersOnlyWhenAllowed) {
   CollisionWorld world(kinematics_);
   const Eigen::Isometry3d T_tcp = kinematics_.ForwardKinematics(PandaReady());
