@@ -89,7 +89,7 @@ core::VfasTracker::CandidatePenalty ClearancePenalty(const ClearancePenaltySpec&
   return [spec, pregrasp_offset_m, clearance, applies](const Eigen::Isometry3d& T_base_grasp) {
     if (spec.weight <= 0.0 || !applies()) return 0.0;
     const auto shortfall = [&](double back_m, double needed_m) {
-      const double c = clearance(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -back_m));
+      const double c = clearance(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -back_m), needed_m);
       return std::max(0.0, 1.0 - c / needed_m);
     };
     const double worst = std::max({shortfall(0.0, spec.grasp_clearance_m),
@@ -104,14 +104,15 @@ core::VfasTracker::CandidatePenalty ClearancePenalty(const ClearancePenaltySpec&
 core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
                                                           const ClearancePenaltySpec& spec, double pregrasp_offset_m) {
   return ClearancePenalty(
-      spec, pregrasp_offset_m, [&world](const Eigen::Isometry3d& T) { return world.ToolClearanceToHuman(T); },
+      spec, pregrasp_offset_m, [&world](const Eigen::Isometry3d& T, double) { return world.ToolClearanceToHuman(T); },
       [&world] { return !world.human_capsules().empty(); });
 }
 
 core::VfasTracker::CandidatePenalty ObjectClearancePenalty(const planner::CollisionWorld& world,
                                                            const ClearancePenaltySpec& spec, double pregrasp_offset_m) {
   return ClearancePenalty(
-      spec, pregrasp_offset_m, [&world](const Eigen::Isometry3d& T) { return world.ToolClearanceToObjects(T); },
+      spec, pregrasp_offset_m,
+      [&world](const Eigen::Isometry3d& T, double needed_m) { return world.ToolClearanceToObjects(T, needed_m); },
       [] { return true; });
 }
 

@@ -125,6 +125,22 @@ void BM_Clearance_HandoverScene_FreeConfigs(benchmark::State& state) {
 }
 BENCHMARK(BM_Clearance_HandoverScene_FreeConfigs);
 
+// Times `penalty` on every candidate per iteration (one tracker Step's worth); reports the share
+// the penalty applies to.
+void ScoreCandidates(benchmark::State& state, const core::VfasTracker::CandidatePenalty& penalty,
+                     const std::vector<Eigen::Isometry3d>& candidates) {
+  double penalised = 0.0;
+  for (auto _ : state) {
+    for (const Eigen::Isometry3d& T : candidates) {
+      const double p = penalty(T);
+      penalised += p > 0.0;
+      benchmark::DoNotOptimize(p);
+    }
+  }
+  state.counters["penalised_share"] =
+      penalised / (static_cast<double>(candidates.size()) * static_cast<double>(state.iterations()));
+}
+
 // The tracker's candidate penalty near a person (app::HumanClearancePenalty: the gripper at
 // the grasp, halfway back and at the pre-grasp against the hand and arm, no IK) for one
 // Step's candidates at the largest sampling region (3 x 16 draws + the seed = 49), around the
@@ -145,17 +161,38 @@ void BM_HumanClearancePenalty_49Candidates(benchmark::State& state) {
     T.translation() = p_bottle + Eigen::Vector3d(u(rng), u(rng), u(rng));
     candidates.push_back(T);
   }
-  double penalised = 0.0;
-  for (auto _ : state) {
-    for (const Eigen::Isometry3d& T : candidates) {
-      const double p = penalty(T);
-      penalised += p > 0.0;
-      benchmark::DoNotOptimize(p);
-    }
-  }
-  state.counters["penalised_share"] = penalised / (49.0 * static_cast<double>(state.iterations()));
+  ScoreCandidates(state, penalty, candidates);
 }
 BENCHMARK(BM_HumanClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
+
+// The tracker's candidate penalty near the target's neighbours (app::ObjectClearancePenalty)
+// for one Step's 49 candidates around a top-down grasp on a can between three neighbours
+// (boxes 2-4 cm from it, as in the tabletop scenes' clutter).
+void BM_ObjectClearancePenalty_49Candidates(benchmark::State& state) {
+  planner::CollisionWorld world(Panda());
+  const Eigen::Vector3d can(0.55, 0.0, 0.05);
+  const Eigen::Vector3d offsets[] = {{0.09, 0.0, 0.0}, {-0.02, 0.10, 0.0}, {-0.03, -0.11, 0.0}};
+  for (int k = 0; k < 3; ++k) {
+    planner::Box box;
+    box.T_base_box = Eigen::Translation3d(can + offsets[k]) * Eigen::AngleAxisd(0.4 * k, Eigen::Vector3d::UnitZ());
+    box.size_m = {0.07, 0.07, 0.12};
+    world.SetObject(k + 1, box);
+  }
+  const auto penalty = app::ObjectClearancePenalty(world, app::TrackerSpec{}.object_penalty, 0.08);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-0.06, 0.06);
+  std::vector<Eigen::Isometry3d> candidates;
+  for (int n = 0; n < 49; ++n) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = (Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))  // straight down
+                     .toRotationMatrix();
+    T.translation() = can + Eigen::Vector3d(0.0, 0.0, 0.04) + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    candidates.push_back(T);
+  }
+  ScoreCandidates(state, penalty, candidates);
+}
+BENCHMARK(BM_ObjectClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
 
 void BM_ForwardKinematics(benchmark::State& state) {
   const std::vector<Eigen::VectorXd> qs = RandomConfigurations(1000, 4, nullptr);

@@ -304,18 +304,24 @@ CollisionWorld::CollisionWorld(const Kinematics& kinematics, const CollisionWorl
   scratch_->collision_request.enable_contact = false;
 }
 
-double CollisionWorld::ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool) const {
-  CheckRigid(T_base_tool, "CollisionWorld::ToolClearanceToHuman: T_base_tool");
-  double clearance = std::numeric_limits<double>::infinity();
+template <typename Distance>
+double CollisionWorld::ToolClearance(const Eigen::Isometry3d& T_base_tool, const char* what, double max_distance_m,
+                                     Distance distance) const {
+  CheckRigid(T_base_tool, what);
+  double clearance = max_distance_m;
   for (const Capsule& tool : tool_capsules_) {
-    const Eigen::Vector3d a = T_base_tool * tool.p0_m;
-    const Eigen::Vector3d b = T_base_tool * tool.p1_m;
-    for (const EnvCapsule& h : scene_->human) {
-      const double d = CapsuleDistance(a, b, tool.radius_m, h.a, h.b, h.radius);
-      clearance = std::min(clearance, std::max(0.0, d));
-    }
+    clearance = std::min(clearance, distance(T_base_tool * tool.p0_m, T_base_tool * tool.p1_m, tool.radius_m, clearance));
   }
-  return clearance;
+  return std::max(0.0, clearance);
+}
+
+double CollisionWorld::ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool) const {
+  return ToolClearance(T_base_tool, "CollisionWorld::ToolClearanceToHuman: T_base_tool",
+                       std::numeric_limits<double>::infinity(), [this](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r, double) {
+                         double d = std::numeric_limits<double>::infinity();
+                         for (const EnvCapsule& h : scene_->human) d = std::min(d, CapsuleDistance(a, b, r, h.a, h.b, h.radius));
+                         return d;
+                       });
 }
 
 CollisionWorld::~CollisionWorld() = default;
@@ -618,37 +624,33 @@ std::vector<Capsule> CollisionWorld::RobotCapsulesAt(const Eigen::Ref<const Eige
   return capsules;
 }
 
-double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool) const {
-  CheckRigid(T_base_tool, "CollisionWorld::ToolClearanceToObjects: T_base_tool");
-  double clearance = std::numeric_limits<double>::infinity();
-  for (const Capsule& tool : tool_capsules_) {
-    const Eigen::Vector3d a = T_base_tool * tool.p0_m;
-    const Eigen::Vector3d b = T_base_tool * tool.p1_m;
-    for (const EnvCapsule& o : scene_->object_capsules) {
-      clearance = std::min(clearance, std::max(0.0, CapsuleDistance(a, b, tool.radius_m, o.a, o.b, o.radius)));
-    }
-    for (const EnvBox& box : scene_->object_boxes) {
-      const std::optional<double> quick =
-          BoxQuickDistance(box, a, b, tool.radius_m, std::isinf(clearance) ? 1e9 : clearance);
-      double d = 0.0;
-      if (quick) {
-        d = *quick;
-      } else {
-        // FCL's capsule: centred, along its z
-        const Eigen::Vector3d axis = b - a;
-        const double length = axis.norm();
-        Eigen::Isometry3d T_base_capsule = Eigen::Isometry3d::Identity();
-        T_base_capsule.translation() = 0.5 * (a + b);
-        if (length > 1e-12) T_base_capsule.linear() = RotationZTo(axis / length);
-        const fcl::Capsuled capsule(tool.radius_m, length);
-        fcl::DistanceRequestd request;
-        fcl::DistanceResultd result;
-        d = fcl::distance(&capsule, T_base_capsule, &box.fcl_box, box.T_base_box, request, result);
-      }
-      clearance = std::min(clearance, std::max(0.0, d));
-    }
-  }
-  return clearance;
+double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool, double max_distance_m) const {
+  return ToolClearance(
+      T_base_tool, "CollisionWorld::ToolClearanceToObjects: T_base_tool", max_distance_m,
+      [this](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r, double best) {
+        double d = std::numeric_limits<double>::infinity();
+        for (const EnvCapsule& o : scene_->object_capsules) d = std::min(d, CapsuleDistance(a, b, r, o.a, o.b, o.radius));
+        const Aabb aabb = CapsuleAabb(a, b, r);
+        for (const EnvBox& box : scene_->object_boxes) {
+          const double bound = std::min(d, best);
+          if (AabbGap(aabb, box.aabb) >= bound) continue;  // cannot come nearer
+          if (const std::optional<double> quick = BoxQuickDistance(box, a, b, r, std::isinf(bound) ? 1e9 : bound)) {
+            d = std::min(d, *quick);
+            continue;
+          }
+          // FCL's capsule: centred, along its z
+          const Eigen::Vector3d axis = b - a;
+          const double length = axis.norm();
+          Eigen::Isometry3d T_base_capsule = Eigen::Isometry3d::Identity();
+          T_base_capsule.translation() = 0.5 * (a + b);
+          if (length > 1e-12) T_base_capsule.linear() = RotationZTo(axis / length);
+          const fcl::Capsuled capsule(r, length);
+          fcl::DistanceRequestd request;
+          fcl::DistanceResultd result;
+          d = std::min(d, fcl::distance(&capsule, T_base_capsule, &box.fcl_box, box.T_base_box, request, result));
+        }
+        return d;
+      });
 }
 
 }  // namespace vfas::planner

@@ -176,8 +176,11 @@ class CollisionWorld final {
   double ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool) const;
   /// The same to the nearest object (the boxes and capsules set with SetObject; a world that
   /// leaves the grasp target out, as the final approach's does, scores a grasp against the
-  /// target's neighbours), m; infinity without objects. Throws as ToolClearanceToHuman.
-  double ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool) const;
+  /// target's neighbours), m; infinity without objects. Objects whose bounding boxes are
+  /// farther than `max_distance_m` are skipped, so the result is min(true clearance, something
+  /// >= max_distance_m). Throws as ToolClearanceToHuman.
+  double ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool,
+                                double max_distance_m = std::numeric_limits<double>::infinity()) const;
 
   /// The robot's capsules at `q` (no margin), in config().robot order.
   std::vector<Capsule> RobotCapsulesAt(const Eigen::Ref<const Eigen::VectorXd>& q) const;
@@ -196,6 +199,11 @@ class CollisionWorld final {
   void PlaceRobot(const Eigen::Ref<const Eigen::VectorXd>& q) const;
   bool PlacedIsValid(TargetContact contact) const;
   ClearanceReport PlacedClearance(TargetContact contact, double max_distance_m, bool want_pair) const;
+  // min(max_distance_m, over the tool's capsules placed at T_base_tool of distance(a, b,
+  // radius, best so far)); clamped at 0; throws (naming `what`) on a bad pose
+  template <typename Distance>
+  double ToolClearance(const Eigen::Isometry3d& T_base_tool, const char* what, double max_distance_m,
+                       Distance distance) const;
 
   const Kinematics& kinematics_;
   CollisionWorldConfig config_;

@@ -220,6 +220,9 @@ TEST_F(CollisionWorldTest, ToolClearanceToObjectsMeasuresTheNeighbours) {
   const Eigen::Vector3d ahead = T_ready * Eigen::Vector3d(0.0, 0.0, 0.05);
   world.SetObject(3, Capsule{ahead, ahead, 0.01});
   EXPECT_NEAR(world.ToolClearanceToObjects(T_ready), 0.0534 - 0.02 - 0.01, 1e-9);
+  // beyond max_distance_m: something at least that
+  EXPECT_NEAR(world.ToolClearanceToObjects(T_ready, 0.05), 0.0534 - 0.02 - 0.01, 1e-9);
+  EXPECT_GE(world.ToolClearanceToObjects(T_ready, 0.01), 0.01);
   world.RemoveObject(3);
 
   // boxes turned at random near the hand, against the tool-fixed capsules sampled densely
@@ -247,6 +250,12 @@ TEST_F(CollisionWorldTest, ToolClearanceToObjectsMeasuresTheNeighbours) {
       }
     }
     EXPECT_NEAR(world.ToolClearanceToObjects(T_ready), expected, 2e-4) << "trial " << trial;
+    const double capped = world.ToolClearanceToObjects(T_ready, 0.02);
+    if (expected < 0.02 - 2e-4) {
+      EXPECT_NEAR(capped, expected, 2e-4) << "trial " << trial;
+    } else {
+      EXPECT_GE(capped, std::min(expected, 0.02) - 2e-4) << "trial " << trial;
+    }
   }
   Eigen::Isometry3d bad = T_ready;
   bad.translation().y() = std::nan("");
