@@ -81,13 +81,13 @@ planner::TickResult LoopWrappers::Tick(bool near, const Eigen::Isometry3d& T_bas
 
 namespace {
 
-// spec.weight × the largest shortfall of `clearance` at the grasp, halfway back and at the
-// pre-grasp (ClearancePenaltySpec); `applies` false: no penalty (nothing to keep clear of)
-template <typename Clearance, typename Applies>
+// spec.weight × the largest shortfall of `clearance` (infinite with nothing to keep clear of)
+// at the grasp, halfway back and at the pre-grasp (ClearancePenaltySpec)
+template <typename Clearance>
 core::VfasTracker::CandidatePenalty ClearancePenalty(const ClearancePenaltySpec& spec, double pregrasp_offset_m,
-                                                     Clearance clearance, Applies applies) {
-  return [spec, pregrasp_offset_m, clearance, applies](const Eigen::Isometry3d& T_base_grasp) {
-    if (spec.weight <= 0.0 || !applies()) return 0.0;
+                                                     Clearance clearance) {
+  return [spec, pregrasp_offset_m, clearance](const Eigen::Isometry3d& T_base_grasp) {
+    if (spec.weight <= 0.0) return 0.0;
     const auto shortfall = [&](double back_m, double needed_m) {
       const double c = clearance(T_base_grasp * Eigen::Translation3d(0.0, 0.0, -back_m), needed_m);
       return std::max(0.0, 1.0 - c / needed_m);
@@ -103,17 +103,15 @@ core::VfasTracker::CandidatePenalty ClearancePenalty(const ClearancePenaltySpec&
 
 core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::CollisionWorld& world,
                                                           const ClearancePenaltySpec& spec, double pregrasp_offset_m) {
-  return ClearancePenalty(
-      spec, pregrasp_offset_m, [&world](const Eigen::Isometry3d& T, double) { return world.ToolClearanceToHuman(T); },
-      [&world] { return !world.human_capsules().empty(); });
+  return ClearancePenalty(spec, pregrasp_offset_m,
+                          [&world](const Eigen::Isometry3d& T, double) { return world.ToolClearanceToHuman(T); });
 }
 
 core::VfasTracker::CandidatePenalty ObjectClearancePenalty(const planner::CollisionWorld& world,
                                                            const ClearancePenaltySpec& spec, double pregrasp_offset_m) {
   return ClearancePenalty(
       spec, pregrasp_offset_m,
-      [&world](const Eigen::Isometry3d& T, double needed_m) { return world.ToolClearanceToObjects(T, needed_m); },
-      [] { return true; });
+      [&world](const Eigen::Isometry3d& T, double needed_m) { return world.ToolClearanceToObjects(T, needed_m); });
 }
 
 core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,

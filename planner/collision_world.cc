@@ -294,11 +294,14 @@ CollisionWorld::CollisionWorld(const Kinematics& kinematics, const CollisionWorl
   // (capsules on links fixed to the tip) -> the tool's rigid body in the tip frame
   const int tip = static_cast<int>(kinematics.link_names().size()) - 1;
   const Eigen::Isometry3d T_tip_base = zero_links[tip].inverse();
-  for (const RobotPart& part : parts) {
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const RobotPart& part = parts[k];
     if (n > 0 && part.link < child_link[n - 1]) continue;
     if (part.region == RobotRegion::kTargetPalm) continue;
     const Eigen::Isometry3d T_tip_link = T_tip_base * zero_links[part.link];
-    tool_capsules_.push_back({T_tip_link * part.c0, T_tip_link * part.c1, part.radius});
+    tool_capsules_.push_back({{T_tip_link * part.c0, T_tip_link * part.c1, part.radius},
+                              T_tip_link * part.T_link_capsule,
+                              static_cast<int>(k)});
   }
   scratch_->collision_request.num_max_contacts = 1;
   scratch_->collision_request.enable_contact = false;
@@ -309,15 +312,18 @@ double CollisionWorld::ToolClearance(const Eigen::Isometry3d& T_base_tool, const
                                      Distance distance) const {
   CheckRigid(T_base_tool, what);
   double clearance = max_distance_m;
-  for (const Capsule& tool : tool_capsules_) {
-    clearance = std::min(clearance, distance(T_base_tool * tool.p0_m, T_base_tool * tool.p1_m, tool.radius_m, clearance));
+  for (const ToolCapsule& tool : tool_capsules_) {
+    clearance = std::min(clearance,
+                         distance(tool, T_base_tool * tool.capsule.p0_m, T_base_tool * tool.capsule.p1_m, clearance));
   }
   return std::max(0.0, clearance);
 }
 
 double CollisionWorld::ToolClearanceToHuman(const Eigen::Isometry3d& T_base_tool) const {
   return ToolClearance(T_base_tool, "CollisionWorld::ToolClearanceToHuman: T_base_tool",
-                       std::numeric_limits<double>::infinity(), [this](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r, double) {
+                       std::numeric_limits<double>::infinity(),
+                       [this](const ToolCapsule& tool, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double) {
+                         const double r = tool.capsule.radius_m;
                          double d = std::numeric_limits<double>::infinity();
                          for (const EnvCapsule& h : scene_->human) d = std::min(d, CapsuleDistance(a, b, r, h.a, h.b, h.radius));
                          return d;
@@ -627,7 +633,8 @@ std::vector<Capsule> CollisionWorld::RobotCapsulesAt(const Eigen::Ref<const Eige
 double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool, double max_distance_m) const {
   return ToolClearance(
       T_base_tool, "CollisionWorld::ToolClearanceToObjects: T_base_tool", max_distance_m,
-      [this](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r, double best) {
+      [this, &T_base_tool](const ToolCapsule& tool, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double best) {
+        const double r = tool.capsule.radius_m;
         double d = std::numeric_limits<double>::infinity();
         for (const EnvCapsule& o : scene_->object_capsules) d = std::min(d, CapsuleDistance(a, b, r, o.a, o.b, o.radius));
         const Aabb aabb = CapsuleAabb(a, b, r);
@@ -638,16 +645,11 @@ double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_to
             d = std::min(d, *quick);
             continue;
           }
-          // FCL's capsule: centred, along its z
-          const Eigen::Vector3d axis = b - a;
-          const double length = axis.norm();
-          Eigen::Isometry3d T_base_capsule = Eigen::Isometry3d::Identity();
-          T_base_capsule.translation() = 0.5 * (a + b);
-          if (length > 1e-12) T_base_capsule.linear() = RotationZTo(axis / length);
-          const fcl::Capsuled capsule(r, length);
+          // the robot part's own FCL capsule, placed with the tool
           fcl::DistanceRequestd request;
           fcl::DistanceResultd result;
-          d = std::min(d, fcl::distance(&capsule, T_base_capsule, &box.fcl_box, box.T_base_box, request, result));
+          d = std::min(d, fcl::distance(&scene_->parts[tool.part].fcl_bare, T_base_tool * tool.T_tip_capsule, &box.fcl_box,
+                                        box.T_base_box, request, result));
         }
         return d;
       });

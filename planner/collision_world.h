@@ -199,8 +199,9 @@ class CollisionWorld final {
   void PlaceRobot(const Eigen::Ref<const Eigen::VectorXd>& q) const;
   bool PlacedIsValid(TargetContact contact) const;
   ClearanceReport PlacedClearance(TargetContact contact, double max_distance_m, bool want_pair) const;
-  // min(max_distance_m, over the tool's capsules placed at T_base_tool of distance(a, b,
-  // radius, best so far)); clamped at 0; throws (naming `what`) on a bad pose
+  // min(max_distance_m, over the tool's capsules placed at T_base_tool of distance(tool, a, b,
+  // best so far), a and b its ends in the base frame); clamped at 0; throws (naming `what`) on
+  // a bad pose
   template <typename Distance>
   double ToolClearance(const Eigen::Isometry3d& T_base_tool, const char* what, double max_distance_m,
                        Distance distance) const;
@@ -210,7 +211,14 @@ class CollisionWorld final {
   std::optional<int> target_id_;
   Eigen::VectorXd sweep_radius_m_;
   // the tool's rigid body: capsule end points in the tool (tip) frame
-  std::vector<Capsule> tool_capsules_;
+  // a capsule of the tool's rigid body (on a link fixed to the tip), tip frame: its ends, its
+  // FCL frame and the robot part whose FCL capsule it is
+  struct ToolCapsule {
+    Capsule capsule;
+    Eigen::Isometry3d T_tip_capsule = Eigen::Isometry3d::Identity();
+    int part = 0;
+  };
+  std::vector<ToolCapsule> tool_capsules_;
   std::unique_ptr<Scene> scene_;
   std::unique_ptr<Scratch> scratch_;
 };
