@@ -134,7 +134,10 @@ class PlanBuilder {
     const Vector3d z_tcp = site_.T_world_tcp.rotation().col(2);
     const bool palm_under =
         size.z() < kFlatRatio * std::min(size.x(), size.y()) || std::abs(z_tcp.z()) > kVerticalGripperCos;
-    Matrix3d R_hand_object = Matrix3d::Identity();  // upright on the palm
+    // upright on the palm, its narrower side across the fingers, facing the gripper (a person
+    // offers a side the robot's hand can span: the mustard's 6.7 cm, not its 9.7 cm)
+    Matrix3d R_hand_object = size.x() > size.y() ? Matrix3d(Eigen::AngleAxisd(0.5 * std::numbers::pi, Vector3d::UnitZ()))
+                                                 : Matrix3d::Identity();
     if (!palm_under) {
       // standing along the fingers, its wider side along the palm normal, so the narrower one
       // faces the gripper

@@ -79,7 +79,9 @@ struct HandoverPlan {
 
 /// Draws a concrete episode for `profile` handing over `object` at `site`: the grip (palm
 /// behind the object, facing the gripper; flat objects, lower than 0.6 × their smaller width,
-/// rest on an upturned palm), the presentation poses, the person's shoulder (placed so the arm
+/// and every object when the gripper looks down at about 45° or more, rest upright on an
+/// upturned palm; either way the object's narrower horizontal side lies across the gripper's
+/// fingers, turned by the drawn grip roll), the presentation poses, the person's shoulder (placed so the arm
 /// is extended by arm_extension at the first presentation), and a script of `duration_s`: a
 /// pause, the approach, waiting with drift and turns, re-presenting when patience runs out, and
 /// giving up after the last presentation. Where the drifts and turns of the expanded script

@@ -119,6 +119,36 @@ TEST(ParticipantTest, EveryParticipantPresentsEveryStudyObjectInFrontOfTheGrippe
   }
 }
 
+// A person offers an object with a side the gripper can span facing it: the narrower of the
+// object's two horizontal sides lies across the gripper (along its closing axis, the TCP's y),
+// up to the drawn roll and tilt, whether the object stands along the fingers (a level gripper)
+// or upright on an upturned palm (the 45° waiting pose). Before this held for the first grip
+// only: on the palm the mustard showed its 9.7 cm side, wider than the hand opens.
+TEST(ParticipantTest, TheNarrowerSideOfTheObjectFacesTheGripper) {
+  HandoverSite tilted = Site();
+  const Vector3d z_tilted = Vector3d(1.0, 0.0, -1.0).normalized();
+  tilted.T_world_tcp.linear() << Vector3d::UnitY().cross(z_tilted), Vector3d::UnitY(), z_tilted;
+  ASSERT_NEAR(tilted.T_world_tcp.linear().determinant(), 1.0, 1e-12);
+  for (const HandoverSite& site : {Site(), tilted}) {
+    const Vector3d y_tcp = site.T_world_tcp.rotation().col(1);
+    for (const char* name : {"mustard", "small_box"}) {
+      const twin::ObjectModel object = twin::MakeCatalogObject(name);
+      const Vector3d size = CollisionBounds(object, Isometry3d::Identity()).sizes();
+      const Vector3d narrow_object = size.x() < size.y() ? Vector3d::UnitX() : Vector3d::UnitY();
+      for (const ParticipantProfile& profile : StudyParticipants()) {
+        for (std::uint64_t seed = 0; seed < 3; ++seed) {
+          const HandoverPlan plan = MakeHandoverPlan(profile, object, site, 20.0, seed);
+          const Isometry3d present = FirstPresentation(plan.script);
+          const Vector3d narrow = present.rotation() * plan.grip.T_hand_object.rotation() * narrow_object;
+          const double slack = profile.grip_roll_rad.max + profile.tilt_rad.max + 0.05;
+          EXPECT_GT(std::abs(narrow.dot(y_tcp)), std::cos(slack))
+              << profile.name << " " << name << " seed " << seed << " (gripper z " << site.T_world_tcp.rotation().col(2).transpose() << ")";
+        }
+      }
+    }
+  }
+}
+
 TEST(ParticipantTest, APlanPlaysInPhysicsWithTheObjectHeldAndClearOfTheRobot) {
   twin::TableConfig no_table;
   no_table.enabled = false;
