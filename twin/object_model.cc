@@ -441,18 +441,22 @@ ObjectModel MakeSmallBox() {
 struct CatalogEntry {
   std::string_view name;
   ObjectModel (*make)();
+  bool printed;  ///< carries a printed label or print (Shape::texture); YCB's bowl and mug are plain
 };
+
+/// Contrast of the printed objects' pattern (Shape::texture).
+constexpr float kPrintContrast = 0.5f;
 
 /// Sorted by name.
 constexpr std::array<CatalogEntry, 8> kCatalog = {{
-    {"bottle", &MakeBottle},
-    {"bowl", &MakeBowl},
-    {"can", &MakeCan},
-    {"chips_can", &MakeChipsCan},
-    {"cracker_box", &MakeCrackerBox},
-    {"mug", &MakeMug},
-    {"mustard", &MakeMustard},
-    {"small_box", &MakeSmallBox},
+    {"bottle", &MakeBottle, true},
+    {"bowl", &MakeBowl, false},
+    {"can", &MakeCan, true},
+    {"chips_can", &MakeChipsCan, true},
+    {"cracker_box", &MakeCrackerBox, true},
+    {"mug", &MakeMug, false},
+    {"mustard", &MakeMustard, true},
+    {"small_box", &MakeSmallBox, true},
 }};
 
 const CatalogEntry* FindCatalogEntry(const std::string& name) {
@@ -803,7 +807,11 @@ ObjectModel MakeCatalogObject(const std::string& name) {
   if (entry == nullptr) {
     throw std::invalid_argument("MakeCatalogObject: " + UnknownObjectMessage(name));
   }
-  return entry->make();
+  ObjectModel model = entry->make();
+  if (entry->printed) {
+    for (Shape& shape : model.visual) shape.texture = kPrintContrast;
+  }
+  return model;
 }
 
 ObjectModel MakeObjectModel(const ObjectConfig& config) {

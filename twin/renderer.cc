@@ -37,17 +37,23 @@ layout(location = 1) in vec3 n_mesh;
 uniform mat4 X_camera_mesh;
 uniform mat4 projection;
 out vec3 n_camera;
+out vec3 p_pattern;
 void main() {
   n_camera = mat3(X_camera_mesh) * n_mesh;
+  p_pattern = p_mesh;
   gl_Position = projection * (X_camera_mesh * vec4(p_mesh, 1.0));
 }
 )";
 
 // window_to_ray maps window coordinates (x, y) to the view ray's (x / z, y / z):
 // ((x - 1/2 - cx) / fx, (y - 1/2 - cy) / fy), see Projection().
+// The printed pattern (DrawItem::texture): smooth, aperiodic-looking bands of about a
+// centimetre, a function of the surface point in the mesh frame, so that it moves with the body.
 constexpr const char* kFragmentShader = R"(#version 330 core
 in vec3 n_camera;
+in vec3 p_pattern;
 uniform vec3 color;
+uniform float texture_contrast;
 uniform vec4 window_to_ray;
 uniform float ambient;
 uniform float diffuse;
@@ -56,7 +62,15 @@ layout(location = 1) out vec2 out_depth_cos;
 void main() {
   vec3 ray = vec3(gl_FragCoord.xy * window_to_ray.xy + window_to_ray.zw, 1.0);
   float cos_incidence = abs(dot(normalize(n_camera), ray)) * inversesqrt(dot(ray, ray));
-  out_color = vec4(color * (ambient + diffuse * cos_incidence), 1.0);
+  float print = 1.0;
+  if (texture_contrast > 0.0) {
+    vec3 q = p_pattern * 180.0;
+    float a = sin(q.x + 1.7 * sin(0.77 * q.y + 0.31 * q.z));
+    float b = sin(0.83 * q.y + 1.9 * sin(0.61 * q.z + 0.43 * q.x));
+    float c = sin(0.71 * q.z + 1.3 * sin(0.93 * q.x + 0.52 * q.y));
+    print = 1.0 - texture_contrast * (0.5 - 0.25 * (a * b + c));
+  }
+  out_color = vec4(color * print * (ambient + diffuse * cos_incidence), 1.0);
   out_depth_cos = vec2(1.0 / gl_FragCoord.w, cos_incidence);
 }
 )";
@@ -195,6 +209,7 @@ struct Renderer::Impl {
   GLint projection_location = -1;
   GLint camera_mesh_location = -1;
   GLint color_location = -1;
+  GLint texture_location = -1;
   GLint window_to_ray_location = -1;
   GLuint vertex_array = 0;
   GLuint framebuffer = 0;
@@ -221,6 +236,7 @@ Renderer::Impl::Impl(const RendererOptions& options)
   projection_location = UniformLocation(program, "projection");
   camera_mesh_location = UniformLocation(program, "X_camera_mesh");
   color_location = UniformLocation(program, "color");
+  texture_location = UniformLocation(program, "texture_contrast");
   window_to_ray_location = UniformLocation(program, "window_to_ray");
   glUseProgram(program);
   glUniform1f(UniformLocation(program, "ambient"), kAmbient);
@@ -377,6 +393,7 @@ void Renderer::Render(const std::vector<DrawItem>& items, const CameraView& view
         (T_camera_world * item.T_world_mesh).matrix().cast<float>();
     glUniformMatrix4fv(r.camera_mesh_location, 1, GL_FALSE, X_camera_mesh.data());
     glUniform3f(r.color_location, item.color.r, item.color.g, item.color.b);
+    glUniform1f(r.texture_location, std::clamp(item.texture, 0.0f, 1.0f));
     glBindBuffer(GL_ARRAY_BUFFER, mesh.vertex_buffer);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),

@@ -36,6 +36,7 @@ struct DrawItem {
   MeshId mesh = 0;
   Eigen::Isometry3d T_world_mesh = Eigen::Isometry3d::Identity();
   Rgba color;
+  float texture = 0.0f;  ///< Shape::texture: contrast of the printed pattern, in the mesh frame
 };
 
 /// A pinhole view: intrinsics, pose of the optical frame (z forward, x right, y down) in the

@@ -41,6 +41,11 @@ struct Shape {
   std::shared_ptr<const TriangleMesh> mesh;
   Eigen::Isometry3d T_body_shape = Eigen::Isometry3d::Identity();  ///< placement in the body frame
   Rgba color;
+  /// Contrast of a printed pattern on the surface, fixed in the shape's frame, in [0, 1] (0: one
+  /// flat colour). Real objects carry labels and print; optical flow needs that texture: inside a
+  /// flat-coloured outline it measures nothing, and the motion field reads the camera's own
+  /// motion there.
+  float texture = 0.0f;
 
   static Shape Box(const Eigen::Vector3d& half_extents_m, const Eigen::Isometry3d& T_body_shape,
                    Rgba color = {});

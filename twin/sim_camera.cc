@@ -56,6 +56,7 @@ void SceneRenderer::Render(const CameraView& view, RenderOutput* out) {
     items_[i].mesh = mesh_ids_.at(v.id);
     items_[i].T_world_mesh = T_world_body * v.T_body_shape;
     items_[i].color = v.shape.color;
+    items_[i].texture = v.shape.texture;
   }
   renderer_.Render(items_, view, out);
 }

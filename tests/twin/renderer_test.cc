@@ -1,5 +1,6 @@
 #include "twin/renderer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -133,6 +134,34 @@ TEST_F(RendererTest, PlaneFacingTheCameraHasItsDepthEverywhere) {
   EXPECT_NEAR(centre[0], 51, 2);
   EXPECT_NEAR(centre[1], 153, 2);
   EXPECT_NEAR(centre[2], 204, 2);
+}
+
+// A printed surface (DrawItem::texture) darkens its colour by a pattern fixed to the mesh, down
+// to (1 - contrast) of it and never brighter; the depth is untouched. Seen from the same camera,
+// the pattern shifts with the surface.
+TEST_F(RendererTest, APrintedPlaneVariesBetweenItsColourAndTheContrastBelowIt) {
+  const Rgba color{0.2f, 0.6f, 0.8f, 1.0f};
+  DrawItem plane = AddPlane({0.0, 0.0, 0.3}, -Vector3d::UnitZ(), color);
+  plane.texture = 0.5f;
+  renderer_.Render({plane}, view_, &out_);
+  const cv::Rect centre(110, 70, 100, 100);  // near the optical axis: head-on, lit at full colour
+  double lo = 255.0, hi = 0.0;
+  for (int v = centre.y; v < centre.y + centre.height; ++v) {
+    for (int u = centre.x; u < centre.x + centre.width; ++u) {
+      const double green = out_.color.at<cv::Vec3b>(v, u)[1];
+      lo = std::min(lo, green);
+      hi = std::max(hi, green);
+      ASSERT_NEAR(out_.depth.at<float>(v, u), 0.3, 0.001) << u << ", " << v;
+    }
+  }
+  EXPECT_LE(hi, 153 + 2);
+  EXPECT_GE(lo, 0.5 * 153 - 6);  // the headlight's falloff off-axis, a few levels
+  EXPECT_GT(hi - lo, 0.3 * 153) << "the print shows";
+  const cv::Mat before = out_.color.clone();
+  plane.T_world_mesh = plane.T_world_mesh * Eigen::Translation3d(0.005, 0.0, 0.0);
+  renderer_.Render({plane}, view_, &out_);
+  EXPECT_GT(cv::norm(before(centre), out_.color(centre), cv::NORM_L1) / (centre.area() * 3.0), 2.0)
+      << "the pattern moves with the surface";
 }
 
 TEST_F(RendererTest, SphereBackProjectsOntoItsSurface) {

@@ -5,7 +5,9 @@
 #include <btBulletCollisionCommon.h>
 #include <gtest/gtest.h>
 
+#include "core/motion_field.h"
 #include "twin/bullet_conversions.h"
+#include "twin/object_model.h"
 #include "twin/twin_scene.h"
 
 namespace vfas::twin {
@@ -141,6 +143,50 @@ TEST(SceneRendererTest, RemovedVisualsAreNoLongerDrawn) {
   EXPECT_TRUE(world.visuals().empty());
   renderer.Render(view, &out);
   EXPECT_EQ(out.depth.at<float>(24, 32), 0.0f);
+}
+
+// Optical flow sees an object move inside its outline only where its surface carries texture.
+// A printed can (MakeCatalogObject gives it its label's print) drifting 4 cm/s sideways under a
+// camera that itself moves 5 cm/s is measured by the motion field within 20 %; the same can in
+// one flat colour reads as moving with the camera (the flow inside its outline is zero), which
+// is what the motion field measured on every catalogue object before the print.
+double MeasuredCanVelocityError(bool printed) {
+  SimWorld world({});
+  ObjectModel can = MakeCatalogObject("can");
+  if (!printed) {
+    for (Shape& shape : can.visual) shape.texture = 0.0f;
+  }
+  Eigen::Isometry3d T_object = Eigen::Isometry3d::Identity();
+  SimObject& object = world.AddObject("can", can, T_object);
+  SceneRenderer renderer(world, {});
+  CameraView view;
+  view.intrinsics = core::CameraIntrinsics::FromFieldOfView(640, 480, 87.0 * M_PI / 180.0, 58.0 * M_PI / 180.0);
+  const Eigen::Vector3d v_object(0.0, 0.04, 0.0), v_camera(0.05, 0.0, 0.0);
+  const auto capture = [&](double t) {
+    T_object.translation() = v_object * t;
+    object.SetPose(T_object);
+    const Eigen::Vector3d eye = Eigen::Vector3d(0.0, 0.0, 0.30) + v_camera * t;
+    view.T_world_camera = LookAt(eye, eye - Eigen::Vector3d(0.0, 0.0, 1.0), Eigen::Vector3d::UnitX());
+    RenderOutput out;
+    renderer.Render(view, &out);
+    core::RgbdFrame frame;
+    frame.color = out.color.clone();
+    frame.depth = out.depth.clone();
+    frame.intrinsics = view.intrinsics;
+    frame.T_base_camera = view.T_world_camera;
+    frame.timestamp_s = t;
+    return frame;
+  };
+  const core::RgbdFrame previous = capture(0.0), current = capture(0.05);
+  core::MotionField field;
+  const core::MotionEstimate estimate = field.Estimate(previous, current, Eigen::Vector3d(0.0, 0.0, 0.102));
+  EXPECT_TRUE(estimate.valid) << (printed ? "printed" : "plain");
+  return (estimate.v_base_mps - v_object).norm() / v_object.norm();
+}
+
+TEST(SceneRendererTest, ThePrintOnACanLetsTheMotionFieldMeasureItUnderAMovingCamera) {
+  EXPECT_LT(MeasuredCanVelocityError(true), 0.2);
+  EXPECT_GT(MeasuredCanVelocityError(false), 0.5);
 }
 
 }  // namespace
