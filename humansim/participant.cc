@@ -136,8 +136,10 @@ class PlanBuilder {
         size.z() < kFlatRatio * std::min(size.x(), size.y()) || std::abs(z_tcp.z()) > kVerticalGripperCos;
     // upright on the palm, its narrower side across the fingers, facing the gripper (a person
     // offers a side the robot's hand can span: the mustard's 6.7 cm, not its 9.7 cm)
-    Matrix3d R_hand_object = size.x() > size.y() ? Matrix3d(Eigen::AngleAxisd(0.5 * std::numbers::pi, Vector3d::UnitZ()))
-                                                 : Matrix3d::Identity();
+    Matrix3d R_hand_object = Matrix3d::Identity();
+    if (size.x() > size.y()) {
+      R_hand_object = Eigen::AngleAxisd(0.5 * std::numbers::pi, Vector3d::UnitZ()).toRotationMatrix();
+    }
     if (!palm_under) {
       // standing along the fingers, its wider side along the palm normal, so the narrower one
       // faces the gripper

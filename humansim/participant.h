@@ -81,10 +81,10 @@ struct HandoverPlan {
 /// behind the object, facing the gripper; flat objects, lower than 0.6 × their smaller width,
 /// and every object when the gripper looks down at about 45° or more, rest upright on an
 /// upturned palm; either way the object's narrower horizontal side lies across the gripper's
-/// fingers, turned by the drawn grip roll), the presentation poses, the person's shoulder (placed so the arm
-/// is extended by arm_extension at the first presentation), and a script of `duration_s`: a
-/// pause, the approach, waiting with drift and turns, re-presenting when patience runs out, and
-/// giving up after the last presentation. Where the drifts and turns of the expanded script
+/// fingers, turned by the drawn grip roll), the presentation poses, the person's shoulder
+/// (placed so the arm is extended by arm_extension at the first presentation), and a script of
+/// `duration_s`: a pause, the approach, waiting with drift and turns, re-presenting when
+/// patience runs out, and giving up after the last presentation. Where the drifts and turns of the expanded script
 /// would stretch the arm beyond 95 % of its length, the shoulder is moved towards the hand. Throws
 /// std::invalid_argument, naming the field, on an out-of-range profile value, a non-positive duration or a
 /// vertical u_world_human.

@@ -142,7 +142,8 @@ TEST(ParticipantTest, TheNarrowerSideOfTheObjectFacesTheGripper) {
           const Vector3d narrow = present.rotation() * plan.grip.T_hand_object.rotation() * narrow_object;
           const double slack = profile.grip_roll_rad.max + profile.tilt_rad.max + 0.05;
           EXPECT_GT(std::abs(narrow.dot(y_tcp)), std::cos(slack))
-              << profile.name << " " << name << " seed " << seed << " (gripper z " << site.T_world_tcp.rotation().col(2).transpose() << ")";
+              << profile.name << " " << name << " seed " << seed << " (gripper z "
+              << site.T_world_tcp.rotation().col(2).transpose() << ")";
         }
       }
     }

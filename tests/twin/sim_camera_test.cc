@@ -1,6 +1,7 @@
 #include "twin/sim_camera.h"
 
 #include <cmath>
+#include <numbers>
 
 #include <btBulletCollisionCommon.h>
 #include <gtest/gtest.h>
@@ -160,7 +161,8 @@ double MeasuredCanVelocityError(bool printed) {
   SimObject& object = world.AddObject("can", can, T_object);
   SceneRenderer renderer(world, {});
   CameraView view;
-  view.intrinsics = core::CameraIntrinsics::FromFieldOfView(640, 480, 87.0 * M_PI / 180.0, 58.0 * M_PI / 180.0);
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  view.intrinsics = core::CameraIntrinsics::FromFieldOfView(640, 480, 87.0 * kDeg, 58.0 * kDeg);
   const Eigen::Vector3d v_object(0.0, 0.04, 0.0), v_camera(0.05, 0.0, 0.0);
   const auto capture = [&](double t) {
     T_object.translation() = v_object * t;
