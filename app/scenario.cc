@@ -548,20 +548,18 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   if (const auto v = map.Find("predictor_measurement_m")) {
     spec.predictor_measurement_m = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
   }
-  if (const auto v = map.Find("human_penalty")) spec.human_penalty.weight = v->AsDouble(Interval::Closed(0.0, 10.0));
-  if (const auto v = map.Find("human_grasp_clearance_m")) {
-    spec.human_penalty.grasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
-  }
-  if (const auto v = map.Find("human_pregrasp_clearance_m")) {
-    spec.human_penalty.pregrasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
-  }
-  if (const auto v = map.Find("object_penalty")) spec.object_penalty.weight = v->AsDouble(Interval::Closed(0.0, 10.0));
-  if (const auto v = map.Find("object_grasp_clearance_m")) {
-    spec.object_penalty.grasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
-  }
-  if (const auto v = map.Find("object_pregrasp_clearance_m")) {
-    spec.object_penalty.pregrasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
-  }
+  // `<who>_penalty`, `<who>_grasp_clearance_m`, `<who>_pregrasp_clearance_m`
+  const auto read_penalty = [&](const std::string& who, ClearancePenaltySpec* penalty) {
+    if (const auto v = map.Find(who + "_penalty")) penalty->weight = v->AsDouble(Interval::Closed(0.0, 10.0));
+    if (const auto v = map.Find(who + "_grasp_clearance_m")) {
+      penalty->grasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
+    }
+    if (const auto v = map.Find(who + "_pregrasp_clearance_m")) {
+      penalty->pregrasp_clearance_m = v->AsDouble(Interval::OpenClosed(0.0, 0.5));
+    }
+  };
+  read_penalty("human", &spec.human_penalty);
+  read_penalty("object", &spec.object_penalty);
   if (const auto v = map.Find("num_draws")) c.sampler.nominal_draws = v->AsInt(Interval::Closed(1, 1000));
   if (const auto v = map.Find("translation_range_m")) {
     c.sampler.translation_range_m = v->AsDouble(Interval::Closed(0.0, 0.2));

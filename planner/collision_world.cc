@@ -441,6 +441,19 @@ std::optional<double> BoxQuickDistance(const EnvBox& box, const Eigen::Vector3d&
   return std::nullopt;
 }
 
+// Surface distance (>= 0) from robot part `part`, its capsule a–b in the base frame and its FCL
+// capsule at T_base_capsule, to `box`: the face-slab test where it decides (a lower bound above
+// `bound`), else FCL's narrow phase.
+double PartBoxDistance(const RobotPart& part, const Eigen::Isometry3d& T_base_capsule, const Eigen::Vector3d& a,
+                       const Eigen::Vector3d& b, const EnvBox& box, double bound, const fcl::DistanceRequestd& request,
+                       fcl::DistanceResultd* result) {
+  if (const std::optional<double> quick = BoxQuickDistance(box, a, b, part.radius, std::isinf(bound) ? 1e9 : bound)) {
+    return *quick;
+  }
+  result->clear();
+  return std::max(0.0, fcl::distance(&part.fcl_bare, T_base_capsule, &box.fcl_box, box.T_base_box, request, *result));
+}
+
 }  // namespace
 
 bool CollisionWorld::PlacedIsValid(TargetContact contact) const {
@@ -581,13 +594,8 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
       offer(capsule_distance(o), ki, Kind::kObject, o.id);
     }
     auto box_distance = [&](const EnvBox& box) {
-      const std::optional<double> quick = BoxQuickDistance(box, a, b, part.radius,
-                                                           std::isinf(best.distance_m) ? 1e9 : best.distance_m);
-      if (quick) return *quick;
-      s.distance_result.clear();
-      const double d = fcl::distance(&part.fcl_bare, s.links[part.link] * part.T_link_capsule, &box.fcl_box,
-                                     box.T_base_box, s.distance_request, s.distance_result);
-      return std::max(0.0, d);
+      return PartBoxDistance(part, s.links[part.link] * part.T_link_capsule, a, b, box, best.distance_m,
+                             s.distance_request, &s.distance_result);
     };
     if (!target_palm && !part.static_exempt) {
       for (const EnvBox& box : scene.static_boxes) {
@@ -638,18 +646,15 @@ double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_to
         double d = std::numeric_limits<double>::infinity();
         for (const EnvCapsule& o : scene_->object_capsules) d = std::min(d, CapsuleDistance(a, b, r, o.a, o.b, o.radius));
         const Aabb aabb = CapsuleAabb(a, b, r);
+        // the robot part's own FCL capsule, placed with the tool
+        const RobotPart& part = scene_->parts[tool.part];
+        const Eigen::Isometry3d T_base_capsule = T_base_tool * tool.T_tip_capsule;
+        const fcl::DistanceRequestd request;
+        fcl::DistanceResultd result;
         for (const EnvBox& box : scene_->object_boxes) {
           const double bound = std::min(d, best);
           if (AabbGap(aabb, box.aabb) >= bound) continue;  // cannot come nearer
-          if (const std::optional<double> quick = BoxQuickDistance(box, a, b, r, std::isinf(bound) ? 1e9 : bound)) {
-            d = std::min(d, *quick);
-            continue;
-          }
-          // the robot part's own FCL capsule, placed with the tool
-          fcl::DistanceRequestd request;
-          fcl::DistanceResultd result;
-          d = std::min(d, fcl::distance(&scene_->parts[tool.part].fcl_bare, T_base_tool * tool.T_tip_capsule, &box.fcl_box,
-                                        box.T_base_box, request, result));
+          d = std::min(d, PartBoxDistance(part, T_base_capsule, a, b, box, bound, request, &result));
         }
         return d;
       });

@@ -210,7 +210,6 @@ class CollisionWorld final {
   CollisionWorldConfig config_;
   std::optional<int> target_id_;
   Eigen::VectorXd sweep_radius_m_;
-  // the tool's rigid body: capsule end points in the tool (tip) frame
   // a capsule of the tool's rigid body (on a link fixed to the tip), tip frame: its ends, its
   // FCL frame and the robot part whose FCL capsule it is
   struct ToolCapsule {

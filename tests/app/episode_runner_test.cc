@@ -148,6 +148,14 @@ TEST(EpisodeRunnerTest, BackOffAfterAnEmptyGraspLeavesTheTarget) {
   for (const nlohmann::json& stop : s["control"]["stops"]) EXPECT_NE(stop["phase"], "back_off") << stop.dump();
 }
 
+// The first 0.2 s of an episode, deterministic and without traces: enough for its seed proposal.
+nlohmann::json RunUpToTheProposal(const Scenario& scenario) {
+  EpisodeOptions options = Deterministic();
+  options.duration_s = 0.2;
+  options.traces = false;
+  return RunEpisode(scenario, options);
+}
+
 // The bowl on the turntable: its bounding box reaches the open fingers of every pre-grasp 8 cm
 // above its rim. The loop lets the target between the fingers from the pre-grasp on, so the
 // proposal's feasibility check does too (it used to forbid it there: all 256 checks failed).
@@ -156,10 +164,7 @@ TEST(EpisodeRunnerTest, TheSeedProposalChecksThePreGraspAsTheLoopDoes) {
                                          {{"turntable.riders[0].radius_m", "0.06"},
                                           {"seed", "1"},
                                           {"seed_proposal.thin_wall_max_m", "0"}});  // the candidates of before
-  EpisodeOptions options = Deterministic();
-  options.duration_s = 0.2;
-  options.traces = false;
-  const nlohmann::json s = RunEpisode(scenario, options);
+  const nlohmann::json s = RunUpToTheProposal(scenario);
   EXPECT_TRUE(s["seed_proposal"]["found"].get<bool>()) << s["seed_proposal"].dump();
   EXPECT_NE(s["outcome"], "no_seed");
 }
@@ -170,10 +175,7 @@ TEST(EpisodeRunnerTest, TheSeedProposalChecksThePreGraspAsTheLoopDoes) {
 TEST(EpisodeRunnerTest, TheSeedProposalChecksTheGraspAsTheFinalApproachDoes) {
   const Scenario scenario = LoadScenario(kSource + "/scenarios/turntable_bowl.yaml",
                                          {{"turntable.riders[0].radius_m", "0.10"}, {"seed", "1"}});
-  EpisodeOptions options = Deterministic();
-  options.duration_s = 0.2;
-  options.traces = false;
-  const nlohmann::json s = RunEpisode(scenario, options);
+  const nlohmann::json s = RunUpToTheProposal(scenario);
   ASSERT_TRUE(s["seed_proposal"]["found"].get<bool>()) << s["seed_proposal"].dump();
   EXPECT_NE(s["outcome"], "no_seed");
   // a rim grasp from above, its TCP below the rim (5.5 cm above the 5 cm disc)
