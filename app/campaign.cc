@@ -260,8 +260,8 @@ Campaign LoadCampaignFromString(const std::string& yaml_text, const std::string&
   const std::string& path = source_path;
   const YAML::Node root = internal::ParseYaml(yaml_text, path);
   const YamlValue document(root, path);
-  const YamlMap map(document, {"name", "command", "timeout_s", "scenarios", "set", "vary", "tries",
-                               "criteria", "report", "videos"});
+  const YamlMap map(document, {"name", "command", "timeout_s", "scenarios", "set", "vary", "tie",
+                               "tries", "criteria", "report", "videos"});
   const fs::path dir = fs::absolute(path).parent_path();
 
   Campaign campaign;
@@ -321,6 +321,27 @@ Campaign LoadCampaignFromString(const std::string& yaml_text, const std::string&
     }
   }
 
+  // tie: {KEY: VARY_KEY}: KEY takes VARY_KEY's value in every episode (one ablation switching
+  // several settings together, as the paper's "adaptive sampling off")
+  std::vector<std::pair<std::string, std::size_t>> ties;  // key path, index into axes
+  if (const auto v = map.Find("tie")) {
+    const YamlMap tie = YamlMap::WithAnyKeys(*v);
+    for (const auto& [key, target] : tie.entries()) {
+      const std::string vary_key = target.AsString();
+      const auto axis = std::find_if(axes.begin(), axes.end(), [&](const Axis& a) { return a.key_path == vary_key; });
+      if (axis == axes.end()) {
+        target.Fail(Quote(vary_key) + " is not a vary key (vary keys: " +
+                    (campaign.vary_keys.empty() ? "none" : Join(campaign.vary_keys)) + ")");
+      }
+      const bool varied = std::find(campaign.vary_keys.begin(), campaign.vary_keys.end(), key) != campaign.vary_keys.end();
+      const bool set = std::any_of(settings.begin(), settings.end(), [&](const ScenarioOverride& o) { return o.key_path == key; });
+      if (varied || set) {
+        target.Fail(Quote(key) + " is also " + (varied ? "a vary key" : "in 'set'") + "; a tied key takes only its vary key's value");
+      }
+      ties.emplace_back(key, static_cast<std::size_t>(axis - axes.begin()));
+    }
+  }
+
   campaign.criteria = {SuccessCriterion{}};
   if (const auto v = map.Find("criteria")) campaign.criteria = ReadCriteria(*v);
   if (const auto v = map.Find("report")) {
@@ -342,6 +363,7 @@ Campaign LoadCampaignFromString(const std::string& yaml_text, const std::string&
         vary_values[axes[a].key_path] = axes[a].values[digit[a]];
         label += "/" + axes[a].key_path + "=" + axes[a].values[digit[a]];
       }
+      for (const auto& [key, a] : ties) overrides.push_back({key, axes[a].values[digit[a]]});
       for (int t = 0; t < tries; ++t) {
         CampaignEpisode episode;
         episode.index = campaign.episodes.size();

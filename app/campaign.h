@@ -13,6 +13,8 @@
 /// set: {duration_s: 25.0}        # applied to every episode
 /// vary:                          # every combination of these, applied to every scenario
 ///   human.participant: [p1, p2, p3]
+/// tie: {KEY: VARY_KEY}           # optional: KEY takes VARY_KEY's value in every episode, e.g.
+///                                #   {tracker.motion_compensation: tracker.adaptive_sampling}
 /// tries: 3                       # try k runs with the scenario's seed + k
 /// criteria:                      # one table each; default: the judge's outcome as is
 ///   - {name: paper, success_within_s: 20, from: start}

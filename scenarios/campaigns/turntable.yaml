@@ -12,6 +12,10 @@ scenarios:
 vary:
   turntable.riders[0].radius_m: [0.06, 0.10, 0.14]
   tracker.adaptive_sampling: [false, true]
+# The paper's "without adaptive sampling": "the motion vector field estimator and the dynamic
+# sampling region resizing are disabled", so the seed shift goes with the resizing.
+tie:
+  tracker.motion_compensation: tracker.adaptive_sampling
 tries: 5
 report:
   title: "Moving objects on a turntable: adaptive sampling off vs on"

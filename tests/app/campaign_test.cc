@@ -53,6 +53,9 @@ TEST(CampaignTest, TurntableVariesTheRadiusOfTheRiderAndAdaptiveSampling) {
     if (e.try_index != 0) continue;
     const Scenario s = LoadEpisode(e);
     ASSERT_TRUE(s.turntable);
+    // the paper's ablation switches the region resizing and the motion field together
+    EXPECT_EQ(s.tracker.config.motion_compensation, s.tracker.config.adaptive_sampling) << e.id;
+    EXPECT_EQ(e.vary_values.at("tracker.adaptive_sampling"), s.tracker.config.adaptive_sampling ? "true" : "false");
     const double r = s.turntable->riders[0].radius_m;
     radii.insert(r);
     // the rider stands at that radius from the disc's axis
@@ -150,6 +153,43 @@ TEST(CampaignTest, BadOverridesAndFilesAreClearErrors) {
   } catch (const ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("objects[5].name"), std::string::npos) << e.what();
   }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CampaignTest, ATiedKeyTakesItsVaryKeysValueAndBadTiesAreErrors) {
+  const auto dir = std::filesystem::temp_directory_path() / ("vfas_campaign_tie_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  };
+  const std::string head = "scenarios: [" + std::string(VFAS_SOURCE_DIR) + "/scenarios/turntable_can.yaml]\n" +
+                           "vary: {tracker.adaptive_sampling: [false, true], tracker.num_draws: [16, 32]}\n";
+  const Campaign c = LoadCampaign(write("tie.yaml", head + "tie: {tracker.motion_compensation: tracker.adaptive_sampling}\n"));
+  ASSERT_EQ(c.episodes.size(), 4u);
+  for (const CampaignEpisode& e : c.episodes) {
+    EXPECT_EQ(e.id.find("motion_compensation"), std::string::npos) << e.id;  // not a dimension
+    EXPECT_EQ(e.vary_values.count("tracker.motion_compensation"), 0u);
+    const Scenario s = LoadEpisode(e);
+    const bool adaptive = e.vary_values.at("tracker.adaptive_sampling") == "true";
+    EXPECT_EQ(s.tracker.config.adaptive_sampling, adaptive) << e.id;
+    EXPECT_EQ(s.tracker.config.motion_compensation, adaptive) << e.id;
+  }
+  const auto error = [&](const std::string& name, const std::string& text) {
+    try {
+      LoadCampaign(write(name, text));
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  std::string e = error("unknown.yaml", head + "tie: {tracker.motion_compensation: tracker.predictor}\n");
+  EXPECT_NE(e.find("unknown.yaml:3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("'tracker.predictor' is not a vary key"), std::string::npos) << e;
+  e = error("varied.yaml", head + "tie: {tracker.num_draws: tracker.adaptive_sampling}\n");
+  EXPECT_NE(e.find("'tracker.num_draws' is also a vary key"), std::string::npos) << e;
+  e = error("set.yaml", head + "set: {tracker.motion_compensation: true}\ntie: {tracker.motion_compensation: tracker.adaptive_sampling}\n");
+  EXPECT_NE(e.find("'tracker.motion_compensation' is also in 'set'"), std::string::npos) << e;
   std::filesystem::remove_all(dir);
 }
 
