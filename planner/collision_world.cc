@@ -47,6 +47,29 @@ struct EnvCapsule {
 
 enum class Kind { kScene, kObject, kHuman, kSelf };
 
+// the point of segment a–b nearest p
+Eigen::Vector3d NearestOnSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d ab = b - a;
+  const double n = ab.squaredNorm();
+  const double t = n > 0.0 ? std::clamp((p - a).dot(ab) / n, 0.0, 1.0) : 0.0;
+  return a + t * ab;
+}
+
+// unit direction from `from` to `to`; zero when they coincide
+Eigen::Vector3d UnitFromTo(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+  const Eigen::Vector3d d = to - from;
+  const double n = d.norm();
+  return n > 1e-9 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::Zero();
+}
+
+// ClearanceReport::away_base for a capsule centred at c and a box
+Eigen::Vector3d AwayFromBox(const EnvBox& box, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d local = box.R_box_base * (c - box.T_base_box.translation());
+  const Eigen::Vector3d nearest = local.cwiseMax(-box.half).cwiseMin(box.half);
+  if ((local - nearest).norm() > 1e-9) return UnitFromTo(box.T_base_box * nearest, c);
+  return UnitFromTo(box.T_base_box.translation(), c);  // the centre inside: out from the box's centre
+}
+
 Aabb CapsuleAabb(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r) {
   return Aabb(a.cwiseMin(b).array() - r, a.cwiseMax(b).array() + r);
 }
@@ -294,9 +317,10 @@ CollisionWorld::CollisionWorld(const Kinematics& kinematics, const CollisionWorl
   // (capsules on links fixed to the tip) -> the tool's rigid body in the tip frame
   const int tip = static_cast<int>(kinematics.link_names().size()) - 1;
   const Eigen::Isometry3d T_tip_base = zero_links[tip].inverse();
+  tool_first_link_ = n > 0 ? child_link[n - 1] : 0;
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const RobotPart& part = parts[k];
-    if (n > 0 && part.link < child_link[n - 1]) continue;
+    if (part.link < tool_first_link_) continue;
     if (part.region == RobotRegion::kTargetPalm) continue;
     const Eigen::Isometry3d T_tip_link = T_tip_base * zero_links[part.link];
     tool_capsules_.push_back({{T_tip_link * part.c0, T_tip_link * part.c1, part.radius},
@@ -559,12 +583,15 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
   const auto& link_names = kinematics_.link_names();
   ClearanceReport best;
   best.distance_m = max_distance_m;
-  auto offer = [&](double d, int part, Kind kind, int id) {
+  // `away`: () -> ClearanceReport::away_base, asked for only when the pair is reported
+  auto offer = [&](double d, int part, Kind kind, int id, const auto& away) {
     d = std::max(0.0, d);
     if (d >= best.distance_m) return;
     best.distance_m = d;
     if (!want_pair) return;
     best.robot_link = link_names[parts[part].link];
+    best.away_base = away();
+    best.on_tool = parts[part].link >= tool_first_link_;
     switch (kind) {
       case Kind::kScene: best.other = "box " + std::to_string(id); break;
       case Kind::kObject: best.other = "object " + std::to_string(id); break;
@@ -579,19 +606,24 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
     const Eigen::Vector3d& b = s.b[k];
     const bool target_palm = part.region == RobotRegion::kTargetPalm;
     if (target_palm && (contact != TargetContact::kBetweenFingers || !target)) continue;
+    const Eigen::Vector3d centre = 0.5 * (a + b);
     auto capsule_distance = [&](const EnvCapsule& o) {
       return CapsuleDistance(a, b, part.radius, o.a, o.b, o.radius);
     };
+    auto away_from_capsule = [&](const EnvCapsule& o) {
+      return [&] { return UnitFromTo(NearestOnSegment(o.a, o.b, centre), centre); };
+    };
+    auto away_from_box = [&](const EnvBox& box) { return [&] { return AwayFromBox(box, centre); }; };
     if (!target_palm) {
       for (const EnvCapsule& h : scene.human) {
         if (AabbGap(s.aabb[k], h.aabb) >= best.distance_m) continue;
-        offer(capsule_distance(h), ki, Kind::kHuman, h.id);
+        offer(capsule_distance(h), ki, Kind::kHuman, h.id, away_from_capsule(h));
       }
     }
     for (const EnvCapsule& o : scene.object_capsules) {
       if (!RuleFor(part.region, target && o.id == *target, contact, 0.0).check) continue;
       if (AabbGap(s.aabb[k], o.aabb) >= best.distance_m) continue;
-      offer(capsule_distance(o), ki, Kind::kObject, o.id);
+      offer(capsule_distance(o), ki, Kind::kObject, o.id, away_from_capsule(o));
     }
     auto box_distance = [&](const EnvBox& box) {
       return PartBoxDistance(part, s.links[part.link] * part.T_link_capsule, a, b, box, best.distance_m,
@@ -600,19 +632,19 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
     if (!target_palm && !part.static_exempt) {
       for (const EnvBox& box : scene.static_boxes) {
         if (AabbGap(s.aabb[k], box.aabb) >= best.distance_m) continue;
-        offer(box_distance(box), ki, Kind::kScene, box.id);
+        offer(box_distance(box), ki, Kind::kScene, box.id, away_from_box(box));
       }
     }
     for (const EnvBox& box : scene.object_boxes) {
       if (!RuleFor(part.region, target && box.id == *target, contact, 0.0).check) continue;
       if (AabbGap(s.aabb[k], box.aabb) >= best.distance_m) continue;
-      offer(box_distance(box), ki, Kind::kObject, box.id);
+      offer(box_distance(box), ki, Kind::kObject, box.id, away_from_box(box));
     }
   }
   for (const auto& [i, j] : scene.self_pairs) {
     if (AabbGap(s.aabb[i], s.aabb[j]) >= best.distance_m) continue;
     const double d = CapsuleDistance(s.a[i], s.b[i], parts[i].radius, s.a[j], s.b[j], parts[j].radius);
-    offer(d, i, Kind::kSelf, j);
+    offer(d, i, Kind::kSelf, j, [&] { return UnitFromTo(0.5 * (s.a[j] + s.b[j]), 0.5 * (s.a[i] + s.b[i])); });
   }
   return best;
 }

@@ -104,6 +104,14 @@ struct ClearanceReport {
   double distance_m = std::numeric_limits<double>::infinity();  ///< surface distance, 0 when touching or inside
   std::string robot_link;  ///< the robot's link of the pair
   std::string other;       ///< "box 2", "object 5", "human 3" or "self panda_link2"
+  /// Unit direction, base frame, in which the robot's capsule moves away from the other: from
+  /// the other's point nearest the capsule's centre to that centre (from the other's centre
+  /// when the capsule's centre lies inside it); zero when none is found. It still points out of
+  /// a pair that touches or overlaps, where the distance is 0 wherever they go.
+  Eigen::Vector3d away_base = Eigen::Vector3d::Zero();
+  /// The robot's capsule is on a link fixed to the tip (the tool's rigid body): moving the tool
+  /// moves it as a whole.
+  bool on_tool = false;
 };
 
 /// The collision world. Queries are const but reuse scratch buffers (no allocation on the hot
@@ -217,6 +225,7 @@ class CollisionWorld final {
     Eigen::Isometry3d T_tip_capsule = Eigen::Isometry3d::Identity();
     int part = 0;
   };
+  int tool_first_link_ = 0;  // links from this index on are fixed to the tip
   std::vector<ToolCapsule> tool_capsules_;
   std::unique_ptr<Scene> scene_;
   std::unique_ptr<Scratch> scratch_;

@@ -36,6 +36,7 @@ std::string_view to_string(WrapperStatus status) {
     case WrapperStatus::kStoppedForSafety: return "stopped_for_safety";
     case WrapperStatus::kUnreachable: return "unreachable";
     case WrapperStatus::kHolding: return "holding";
+    case WrapperStatus::kEscaping: return "escaping";
   }
   return "unknown";
 }
@@ -186,9 +187,8 @@ bool GoalWrapper::RolloutFree(const Eigen::Isometry3d& T_base_goal, TargetContac
          residual.tail<3>().norm() < config_.stall_tolerance_m * 10.0;
 }
 
-bool GoalWrapper::ServoStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps,
-                            double speed_scale, TargetContact contact, Eigen::VectorXd* q_next,
-                            Eigen::VectorXd* qd_next) const {
+void GoalWrapper::ServoCommand(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps,
+                               double speed_scale, Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const {
   Eigen::Isometry3d T;
   const Jacobian J = kinematics_.CalcJacobian(q_cmd_, &T);
   const Eigen::Matrix<double, 6, 1> e = PoseError(T, T_base_goal);
@@ -216,9 +216,62 @@ bool GoalWrapper::ServoStep(const Eigen::Isometry3d& T_base_goal, double dt_s, d
       qd[i] = (q[i] - q_cmd_[i]) / dt_s;
     }
   }
+  *q_next = std::move(q);
+  *qd_next = std::move(qd);
+}
+
+bool GoalWrapper::ServoStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps,
+                            double speed_scale, TargetContact contact, Eigen::VectorXd* q_next,
+                            Eigen::VectorXd* qd_next) const {
+  Eigen::VectorXd q, qd;
+  ServoCommand(T_base_goal, dt_s, speed_cap_mps, speed_scale, &q, &qd);
   if (!world_.IsMotionValid(q_cmd_, q, contact)) return false;
-  *q_next = q;
-  *qd_next = qd;
+  *q_next = std::move(q);
+  *qd_next = std::move(qd);
+  return true;
+}
+
+bool GoalWrapper::EscapeStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps,
+                             TargetContact contact, Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const {
+  // one tick moves at most speed × dt (a few millimetres): its end's clearance decides
+  const double horizon = world_.config().margin_m + config_.slowdown_distance_m;
+  double best = world_.Clearance(q_cmd_, contact, horizon);
+  bool found = false;
+  const auto consider = [&](const Eigen::Isometry3d& T_goal) {
+    Eigen::VectorXd q, qd;
+    ServoCommand(T_goal, dt_s, speed_cap_mps, config_.min_speed_scale, &q, &qd);
+    const double clearance = world_.Clearance(q, contact, horizon);
+    if (clearance > best + 1e-6) {
+      best = clearance;
+      *q_next = std::move(q);
+      *qd_next = std::move(qd);
+      found = true;
+    }
+  };
+  consider(T_base_goal);
+  if (found) return true;
+  const Eigen::Isometry3d T = kinematics_.ForwardKinematics(q_cmd_);
+  constexpr double kEscapeM = 0.05;  // goal distance of each direction (the speed caps the step)
+  const Eigen::Vector3d directions[] = {Eigen::Vector3d::UnitX(),  -Eigen::Vector3d::UnitX(),
+                                        Eigen::Vector3d::UnitY(),  -Eigen::Vector3d::UnitY(),
+                                        Eigen::Vector3d::UnitZ(),  -Eigen::Vector3d::UnitZ(),
+                                        -T.linear().col(2)};
+  for (const Eigen::Vector3d& d : directions) consider(Eigen::Translation3d(kEscapeM * d) * T);
+  if (found || best > 0.0) return found;
+  // touching or overlapping: the distance is 0 everywhere near, so the tool moves the way that
+  // takes the touching capsule (one of the tool's) away from what it touches, if that step
+  // touches nothing new
+  const ClearanceReport touching = world_.ClearanceWithPair(q_cmd_, contact, horizon);
+  if (touching.away_base.isZero() || !touching.on_tool) return false;  // not a part the tool's motion moves away
+  Eigen::VectorXd q, qd;
+  ServoCommand(Eigen::Translation3d(kEscapeM * touching.away_base) * T, dt_s, speed_cap_mps, config_.min_speed_scale,
+               &q, &qd);
+  const ClearanceReport after = world_.ClearanceWithPair(q, contact, horizon);
+  if (after.distance_m <= 0.0 && (after.robot_link != touching.robot_link || after.other != touching.other)) {
+    return false;
+  }
+  *q_next = std::move(q);
+  *qd_next = std::move(qd);
   return true;
 }
 
@@ -356,6 +409,18 @@ TickResult GoalWrapper::Tick(const Eigen::Isometry3d& T_base_goal, const core::J
     ClearPlan();
     Brake(dt_s, contact);
     return finish(WrapperStatus::kHolding);
+  }
+  // the command within a margin (something came to the robot): step out of it first
+  if (!world_.IsValid(q_cmd_, contact)) {
+    ClearPlan();
+    Eigen::VectorXd q_next, qd_next;
+    if (EscapeStep(T_base_goal, dt_s, speed_cap, contact, &q_next, &qd_next)) {
+      q_cmd_ = q_next;
+      qd_cmd_ = qd_next;
+      return finish(WrapperStatus::kEscaping);
+    }
+    qd_cmd_.setZero();  // nothing widens it: hold
+    return finish(WrapperStatus::kStoppedForSafety);
   }
   if (!plan_.empty()) {
     const Eigen::Matrix<double, 6, 1> moved = PoseError(T_base_plan_goal_, T_base_goal);

@@ -15,7 +15,10 @@
 /// commanded configuration lies on the checked path; the tool speed capped, not slowed by the
 /// clearance, since the path was checked with margin). When the goal moves by more than a
 /// tolerance, the plan's end is moved to an IK solution of the new goal if a straight motion to
-/// it is free; otherwise the plan is dropped (brake, then servo or replan). Every command is checked (CollisionWorld::IsMotionValid from the last command)
+/// it is free; otherwise the plan is dropped (brake, then servo or replan). When the command
+/// itself lies within a margin (an obstacle moved into it: every motion from there would fail
+/// the checks), the wrapper escapes: the servo step towards the goal if it widens the
+/// clearance, else the servo step along whichever base axis or the tool's −z widens it most. Every command is checked (CollisionWorld::IsMotionValid from the last command)
 /// before it is returned; one that fails brakes, or, if braking itself fails, holds the last
 /// command: it stops rather than collides.
 ///
@@ -46,9 +49,14 @@ enum class WrapperStatus {
   kStoppedForSafety,  ///< braking or holding: the next step would collide, or no path was found
   kUnreachable,       ///< braking or holding: no collision-free IK solution of the goal
   kHolding,           ///< braking or holding because the tick asked to hold
+  /// Something came within the margin of the robot at rest or in motion (an object carried
+  /// into the waiting hand, a person's hand): a step that widens the clearance, whatever the
+  /// goal, until the robot is outside every margin again.
+  kEscaping,
 };
 
-/// "servo", "planning", "following_plan", "stopped_for_safety", "unreachable", "holding".
+/// "servo", "planning", "following_plan", "stopped_for_safety", "unreachable", "holding",
+/// "escaping".
 std::string_view to_string(WrapperStatus status);
 
 /// Parameters of the wrapper. Speeds in m/s and rad/s, gains in 1/s.
@@ -135,6 +143,13 @@ class GoalWrapper final {
   std::optional<Eigen::VectorXd> PredictStop(double dt_s, TargetContact contact) const;
   // the straight motion towards the goal is free (no collision, no stall) for the lookahead
   bool RolloutFree(const Eigen::Isometry3d& T_base_goal, TargetContact contact) const;
+  // (goal) -> the servo's next command into q_next / qd_next, within the joint limits, unchecked
+  void ServoCommand(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps, double speed_scale,
+                    Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const;
+  // a step out of a margin the command lies in: true with the step that widens the clearance
+  // (towards the goal if that does, else along the best of the escape directions)
+  bool EscapeStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps,
+                  TargetContact contact, Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const;
   // a servo step into q_next / qd_next; false when it is not free
   bool ServoStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps, double speed_scale,
                  TargetContact contact, Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const;

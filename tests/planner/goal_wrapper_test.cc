@@ -149,6 +149,72 @@ TEST_F(GoalWrapperTest, StopsForAHumanArmThatStepsIntoTheWay) {
   EXPECT_TRUE(episode.Saw(WrapperStatus::kStoppedForSafety) || episode.Saw(WrapperStatus::kPlanning));
 }
 
+// A turntable carries the object into the hand waiting at the pre-grasp: the hand is within
+// the object's margin, where every motion fails the checks. It steps out of it (each step
+// widening the clearance, never into the object), then servos again.
+TEST_F(GoalWrapperTest, EscapesFromAnObjectThatCameIntoItsMargin) {
+  CollisionWorld world(kinematics_);  // 2 cm margin
+  GoalWrapper wrapper(world);
+  Episode episode(&wrapper, kinematics_, PandaReady());
+  const Eigen::Isometry3d goal = ReadyTcp();
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(episode.Tick(goal).status, WrapperStatus::kServo);
+  // a 6 cm box slides in along −y until 8 mm from the robot
+  const Eigen::Vector3d tcp = ReadyTcp().translation();
+  Eigen::Vector3d centre = tcp + Eigen::Vector3d(0.0, 0.3, 0.0);
+  const auto place = [&](const Eigen::Vector3d& c) {
+    Box box;
+    box.T_base_box.translation() = c;
+    box.size_m = Eigen::Vector3d::Constant(0.06);
+    world.SetObject(0, box);
+  };
+  place(centre);
+  while (world.Clearance(episode.q()) > 0.008) {
+    centre.y() -= 0.001;
+    place(centre);
+  }
+  ASSERT_FALSE(world.IsValid(episode.q()));
+  double clearance = world.Clearance(episode.q());
+  int escaping = 0;
+  for (int i = 0; i < 200 && !world.IsValid(episode.q()); ++i) {
+    const TickResult r = episode.Tick(goal);
+    ASSERT_EQ(r.status, WrapperStatus::kEscaping) << "tick " << i;
+    const double next = world.Clearance(r.q_target);
+    EXPECT_GT(next, clearance) << "tick " << i;
+    clearance = next;
+    ++escaping;
+  }
+  EXPECT_TRUE(world.IsValid(episode.q()));
+  EXPECT_GT(escaping, 1);
+  EXPECT_LT(episode.max_acceleration_ratio(), 1.0 + 1e-6);
+  // out of the margin it servos (or plans) towards the goal again, never into the margin
+  for (int i = 0; i < 50; ++i) {
+    const TickResult r = episode.Tick(goal);
+    EXPECT_NE(r.status, WrapperStatus::kEscaping) << "tick " << i;
+    EXPECT_TRUE(world.IsValid(r.q_target)) << "tick " << i;
+  }
+
+  // pushed 1 cm into the hand (distance 0 every way it could go): it backs out along the
+  // direction away from the box, touching nothing else, until out of the margin
+  const Eigen::Vector3d tcp_before = kinematics_.ForwardKinematics(episode.q()).translation();
+  centre = tcp_before + Eigen::Vector3d(0.0, 0.3, 0.0);
+  place(centre);
+  for (int mm = 0; mm < 400 && world.Clearance(episode.q()) > 0.0; ++mm) {
+    centre.y() -= 0.001;
+    place(centre);
+  }
+  ASSERT_EQ(world.Clearance(episode.q()), 0.0);
+  centre.y() -= 0.01;
+  place(centre);
+  int ticks = 0;
+  while (!world.IsValid(episode.q()) && ticks < 300) {
+    ASSERT_EQ(episode.Tick(goal).status, WrapperStatus::kEscaping) << "tick " << ticks;
+    ++ticks;
+  }
+  EXPECT_TRUE(world.IsValid(episode.q())) << ticks << " ticks";
+  // the box came from +y: the hand left towards −y
+  EXPECT_LT(kinematics_.ForwardKinematics(episode.q()).translation().y(), tcp_before.y() - 0.02);
+}
+
 TEST_F(GoalWrapperTest, HoldBrakesToAStop) {
   CollisionWorld world(kinematics_);
   GoalWrapper wrapper(world);
