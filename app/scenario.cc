@@ -601,7 +601,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "handover_init_min_score", "servo_start_min_score", "track_min_score",
                             "lost_track_timeout_s", "max_reacquisitions", "pregrasp_offset_m",
                             "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
-                            "reached_iterations", "final_tolerance_m", "final_tolerance_deg", "final_track_distance_m",
+                            "reached_iterations", "still_max_speed_mps", "still_window_s", "final_tolerance_m", "final_tolerance_deg", "final_track_distance_m",
                             "final_approach_timeout_s", "close_timeout_s", "drop_confirm_s", "grasp_speed_mps",
                             "grasp_force_n", "max_empty_grasp_retries", "lift_height_m",
                             "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
@@ -648,6 +648,8 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   degrees("reached_tolerance_deg", &c.reached_tolerance_rad);
   number("reached_min_score", &c.reached_min_score, score);
   count("reached_iterations", &c.reached_iterations, 1);
+  number("still_max_speed_mps", &c.still_max_speed_mps, Interval::OpenClosed(0.0, 1.0));
+  number("still_window_s", &c.still_window_s, Interval::OpenClosed(0.0, 10.0));
   number("final_tolerance_m", &c.final_tolerance_m, Interval::OpenClosed(0.0, 0.5));
   number("final_track_distance_m", &c.final_track_distance_m, Interval::Closed(0.0, 0.5));
   degrees("final_tolerance_deg", &c.final_tolerance_rad);
@@ -678,7 +680,7 @@ SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
                             "calibration_translation_sigma_m", "calibration_rotation_sigma_deg",
                             "grasp_translation_sigma_m", "grasp_rotation_sigma_deg", "num_points",
                             "num_rotations", "depths_m", "max_approach_tilt_deg", "top_down",
-                            "thin_wall_max_m", "antipodal_cone_deg", "max_feasibility_checks", "feasibility_weight"});
+                            "thin_wall_max_m", "hand_collision_depth_m", "antipodal_cone_deg", "max_feasibility_checks", "feasibility_weight"});
   SeedProposalSpec spec;
   if (const auto v = map.Find("camera")) spec.camera = ReadViewCamera(*v);
   twin::WristCameraConfig& d = spec.depth;
@@ -721,6 +723,9 @@ SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
   }
   if (const auto v = map.Find("top_down")) p.top_down = v->AsBool();
   if (const auto v = map.Find("thin_wall_max_m")) p.thin_wall_max_m = v->AsDouble(Interval::Closed(0.0, 0.03));
+  if (const auto v = map.Find("hand_collision_depth_m")) {
+    p.hand_collision_depth_m = v->AsDouble(Interval::Closed(0.0, 0.05));
+  }
   if (const auto v = map.Find("antipodal_cone_deg")) p.antipodal_cone_deg = v->AsDouble(Interval::OpenClosed(0.0, 90.0));
   if (const auto v = map.Find("max_feasibility_checks")) {
     p.max_feasibility_checks = v->AsInt(Interval::Closed(1, 100000));

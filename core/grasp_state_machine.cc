@@ -116,6 +116,9 @@ void GraspStateMachineConfig::Validate() const {
   positive("reached_tolerance_rad", reached_tolerance_rad);
   score("reached_min_score", reached_min_score);
   count("reached_iterations", reached_iterations, 1);
+  check(!std::isnan(still_max_speed_mps) && still_max_speed_mps > 0.0, "still_max_speed_mps",
+        still_max_speed_mps, "> 0 (+inf: no wait)");
+  positive("still_window_s", still_window_s);
   positive("final_tolerance_m", final_tolerance_m);
   check(std::isfinite(final_track_distance_m) && final_track_distance_m >= 0.0,
         "final_track_distance_m", final_track_distance_m, "finite and >= 0");
@@ -320,6 +323,10 @@ void GraspStateMachine::StepPreGrasp(double time_s, const GraspEstimate& estimat
     T_base_seed_ = estimate.T_base_grasp;
     T_base_goal_ = PreGraspOf(T_base_seed_);
     last_tracked_time_s_ = time_s;
+    pregrasp_track_.emplace_back(time_s, estimate.T_base_grasp.translation());
+    while (pregrasp_track_.size() > 1 && pregrasp_track_[1].first <= time_s - config_.still_window_s) {
+      pregrasp_track_.pop_front();
+    }
   } else if (time_s - last_tracked_time_s_ > config_.lost_track_timeout_s) {
     if (num_reacquisitions_ >= config_.max_reacquisitions) {
       Finish(GraspOutcome::kLostTrack, time_s);
@@ -334,7 +341,8 @@ void GraspStateMachine::StepPreGrasp(double time_s, const GraspEstimate& estimat
   const bool within =
       estimate.valid && estimate.score > config_.reached_min_score &&
       IsWithin(T_base_tcp, PreGraspOf(estimate.T_base_grasp), config_.reached_tolerance_m,
-               config_.reached_tolerance_rad);
+               config_.reached_tolerance_rad) &&
+      IsStill(time_s);
   reached_count_ = within ? reached_count_ + 1 : 0;
   if (reached_count_ >= config_.reached_iterations) {
     // the camera loses the object past the finger tips: freeze the goal at this grasp
@@ -342,6 +350,15 @@ void GraspStateMachine::StepPreGrasp(double time_s, const GraspEstimate& estimat
     T_base_goal_ = estimate.T_base_grasp;
     EnterPhase(GraspPhase::kFinalApproach, time_s);
   }
+}
+
+bool GraspStateMachine::IsStill(double time_s) const {
+  if (std::isinf(config_.still_max_speed_mps)) return true;
+  if (pregrasp_track_.empty()) return false;
+  const auto& [t0, p0] = pregrasp_track_.front();
+  const double span_s = time_s - t0;
+  if (span_s < config_.still_window_s - 1e-9) return false;  // not watched for a window yet
+  return (pregrasp_track_.back().second - p0).norm() <= config_.still_max_speed_mps * span_s;
 }
 
 void GraspStateMachine::StepClosing(double time_s, const Eigen::Isometry3d& T_base_tcp,
@@ -371,6 +388,7 @@ void GraspStateMachine::StepClosing(double time_s, const Eigen::Isometry3d& T_ba
 void GraspStateMachine::EnterPhase(GraspPhase phase, double time_s) {
   phase_ = phase;
   not_grasped_since_s_.reset();
+  pregrasp_track_.clear();
   phase_start_time_s_ = time_s;
 }
 

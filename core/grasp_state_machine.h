@@ -11,6 +11,7 @@
 
 #include <limits>
 #include <numbers>
+#include <deque>
 #include <optional>
 #include <string_view>
 
@@ -84,6 +85,13 @@ struct GraspStateMachineConfig {
   double reached_tolerance_rad = 5.0 * std::numbers::pi / 180.0;  ///< and rotation error
   double reached_min_score = 0.85;  ///< a tick counts as tracked-within-tolerance above this
   int reached_iterations = 5;       ///< consecutive such ticks that start the final approach
+  /// A tick counts as reached only while the tracked grasp has moved no faster than this over
+  /// the last still_window_s (its net displacement over that window, from the tracked
+  /// estimates of this pre-grasp), m/s; +infinity (default) does not wait. The paper's
+  /// turntable protocol: the robot tracks the moving object from the pre-grasp and grasps it
+  /// once it has come to a stop (ours: from what the tracker sees, not from the turntable).
+  double still_max_speed_mps = std::numeric_limits<double>::infinity();
+  double still_window_s = 0.5;  ///< the window of still_max_speed_mps, s
 
   // final approach (open loop)
   double final_tolerance_m = 0.01;  ///< TCP this close to the frozen grasp: close the gripper
@@ -181,7 +189,7 @@ struct GraspCommand {
 /// | kTracking           | valid, score > servo_start_min_score               | kPreGrasp          | seed ← estimate; goal ← pre-grasp; t_servo_start ← t |
 /// | kPreGrasp           | no tracked estimate for > lost_track_timeout_s, fewer than max_reacquisitions so far | kBackOff | goal ← safe pose |
 /// | kPreGrasp           | the same, max_reacquisitions used up               | kDone, kLostTrack  | hold |
-/// | kPreGrasp           | reached (reached_tolerance_*) with score > reached_min_score for reached_iterations ticks in a row | kFinalApproach | goal ← this tick's grasp, frozen once the TCP is within final_track_distance_m of it (tracked estimates move it until then) |
+/// | kPreGrasp           | reached (reached_tolerance_*) with score > reached_min_score, the grasp still (still_max_speed_mps), for reached_iterations ticks in a row | kFinalApproach | goal ← this tick's grasp, frozen once the TCP is within final_track_distance_m of it (tracked estimates move it until then) |
 /// | kFinalApproach      | reached (final_tolerance_*)                        | kClosing           | Grasp(speed, force) |
 /// | kFinalApproach      | t − t_enter > final_approach_timeout_s             | kDone, kApproachTimeout | hold |
 /// | kClosing            | gripper is_grasped                                 | kLifting           | goal ← lift or retreat pose |
@@ -250,6 +258,9 @@ class GraspStateMachine final {
   void EnterBackOff(double time_s, const Eigen::Isometry3d& T_base_tcp);
   void Finish(GraspOutcome outcome, double time_s);
   bool IsTracked(const GraspEstimate& estimate) const;
+  /// Whether the tracked grasp of this pre-grasp has been still (still_max_speed_mps) up to
+  /// time_s.
+  bool IsStill(double time_s) const;
   Eigen::Isometry3d PreGraspOf(const Eigen::Isometry3d& T_base_grasp) const;
   GraspCommand MakeCommand(const Eigen::Isometry3d& T_base_tcp) const;
 
@@ -269,6 +280,9 @@ class GraspStateMachine final {
   double last_tracked_time_s_ = 0.0;
   double object_speed_mps_ = 0.0;  // the last measured |v_base_mps| of a valid estimate
   std::optional<double> not_grasped_since_s_;  // kLifting: since when the gripper has not reported grasped
+  // kPreGrasp: (time, position) of the tracked estimates, from the last one at least
+  // still_window_s old on
+  std::deque<std::pair<double, Eigen::Vector3d>> pregrasp_track_;
   int reached_count_ = 0;
   int num_reacquisitions_ = 0;
   int num_failed_closes_ = 0;

@@ -76,6 +76,8 @@ void SeedProposerConfig::Validate() const {
   Require(std::isfinite(thin_wall_max_m) && thin_wall_max_m >= 0.0 &&
               thin_wall_max_m < hand.opening_half_width_m,
           "thin_wall_max_m", thin_wall_max_m, ">= 0 and below the opening half-width");
+  Require(std::isfinite(hand_collision_depth_m) && hand_collision_depth_m >= 0.0, "hand_collision_depth_m",
+          hand_collision_depth_m, "finite and >= 0");
   Require(max_scene_points >= 1, "max_scene_points", max_scene_points, ">= 1");
   Require(batch_crops >= 1, "batch_crops", batch_crops, ">= 1");
   Require(max_feasibility_checks >= 1, "max_feasibility_checks", max_feasibility_checks, ">= 1");
@@ -227,9 +229,14 @@ bool SeedProposer::IsAntipodal(const Eigen::Isometry3d& T_base_grasp, bool one_s
   };
   double y_left = -std::numeric_limits<double>::infinity();
   double y_right = std::numeric_limits<double>::infinity();
-  int left = 0, right = 0;
+  int left = 0, right = 0, in_hand = 0;
   for (const SurfacePoint& s : target_points_) {
     const Eigen::Vector3d q = T_grasp_base * s.p_base;
+    if (config_.hand_collision_depth_m > 0.0 &&
+        HandCollisionDepth(h, q.x(), q.y(), q.z()) > config_.hand_collision_depth_m &&
+        ++in_hand >= config_.min_side_points) {
+      return false;  // the hand would arrive inside the target
+    }
     if (!in_slab(q)) continue;
     if (q.y() >= 0.0) ++left; else ++right;
     y_left = std::max(y_left, q.y());

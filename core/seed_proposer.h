@@ -25,8 +25,10 @@
 ///                                each side must carry a normal within antipodal_cone_deg of the
 ///                                closing axis (pointing away from the centre): a contact pair
 ///                                inside the friction cone. A normal facing the approach (a cap
-///                                seen from above, whose walls the camera cannot see) passes;
-///                                material in the fingers' way is the evaluator's to judge. A
+///                                seen from above, whose walls the camera cannot see) passes,
+///                                unless the target's own points stand in the open hand
+///                                (hand_collision_depth_m): a finger, the column it sweeps on
+///                                its way in, or the palm. A
 ///                                candidate from straight down on a thin wall seen from one
 ///                                side passes the thin-wall rule instead (thin_wall_max_m).
 ///   (scene cloud, survivors)  -> crops (GraspCropper) -> Q (GraspEvaluator), in batches
@@ -80,6 +82,13 @@ struct SeedProposerConfig {
   /// reach; else the palm would hit it). The fingers straddle the wall and close on its
   /// unseen face. 0: both sides must be seen.
   double thin_wall_max_m = 0.01;
+  /// The hand rule: a candidate with min_side_points of the target's points deeper than this
+  /// inside the open hand (HandCollisionDepth: the fingers, the columns they sweep along the
+  /// approach, the palm) fails, m; 0: off (the evaluator judges it). A can's side seen level
+  /// has its top face's edge on one side of the slab and the wall facing the approach on the
+  /// other, which passes as a cap: closing along the can's axis, the lower finger would
+  /// arrive inside the can.
+  double hand_collision_depth_m = 0.003;
   /// Scene points read around the target for the crops (pixel stride grows to stay within).
   int max_scene_points = 30000;
   int batch_crops = 128;                 ///< crops per evaluator call

@@ -33,3 +33,6 @@ grasp:
   # there until the episode timed out (the turntable campaign, fixed latency: 13 of 36
   # grasped with 0.6, 11 with 0.85).
   reached_min_score: 0.6
+  # The paper's protocol: track the moving object from the pre-grasp and grasp it once it has
+  # stopped (a 0.5 s window in which the tracked grasp moved less than 5 mm).
+  still_max_speed_mps: 0.01

@@ -373,6 +373,54 @@ TEST(GraspStateMachineTest, FinalApproachNeedsFiveConsecutiveTicksWithinToleranc
   EXPECT_EQ(h.Tick(Estimate(G, 0.9), false).phase, GraspPhase::kFinalApproach);
 }
 
+// The turntable protocol: from the pre-grasp the robot follows the moving object and starts
+// the final approach only once its tracked grasp has stood still for a window.
+TEST(GraspStateMachineTest, FinalApproachWaitsUntilTheTrackedGraspStandsStill) {
+  GraspStateMachineConfig config;
+  config.still_max_speed_mps = 0.01;
+  config.still_window_s = 0.5;
+  Harness h(config);
+  const Isometry3d G = SomeGrasp();
+  h.StartFromSeed(G);
+  ASSERT_EQ(h.Tick(Estimate(G, 0.9)).phase, GraspPhase::kPreGrasp);
+  // the object moves at 4 cm/s for 3 s: the robot follows it, within tolerance, and waits
+  Isometry3d moving = G;
+  for (int i = 0; i < 60; ++i) {
+    moving = Translation3d(0.04 * 0.05, 0.0, 0.0) * moving;
+    ASSERT_EQ(h.Tick(Estimate(moving, 0.9)).phase, GraspPhase::kPreGrasp) << "tick " << i;
+  }
+  ExpectPoseNear(h.T_base_tcp, moving * Translation3d(0.0, 0.0, -0.08));
+  // it stops (a 2 mm jitter stays under 1 cm/s): the tracked grasp must be still for 0.5 s (10
+  // ticks), then the five ticks within tolerance start the final approach
+  const double stop_s = h.time_s;
+  int ticks = 0;
+  while (h.machine.phase() == GraspPhase::kPreGrasp && ticks < 100) {
+    const double jitter = ticks % 2 == 0 ? 0.002 : 0.0;
+    h.Tick(Estimate(Translation3d(0.0, jitter, 0.0) * moving, 0.9));
+    ++ticks;
+  }
+  EXPECT_EQ(h.machine.phase(), GraspPhase::kFinalApproach);
+  EXPECT_GE(h.entered_s - stop_s, 0.5 - 1e-9);
+  EXPECT_LE(h.entered_s - stop_s, 0.5 + 5 * 0.05 + 1e-9);
+
+  // without the wait the same motion starts the final approach after five ticks
+  Harness eager;
+  eager.StartFromSeed(G);
+  eager.Tick(Estimate(G, 0.9));
+  moving = G;
+  for (int i = 0; i < 5; ++i) {
+    moving = Translation3d(0.04 * 0.05, 0.0, 0.0) * moving;
+    eager.Tick(Estimate(moving, 0.9));
+  }
+  EXPECT_EQ(eager.machine.phase(), GraspPhase::kFinalApproach);
+
+  config.still_max_speed_mps = 0.0;
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
+  config.still_max_speed_mps = 0.01;
+  config.still_window_s = kNan;
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
+}
+
 TEST(GraspStateMachineTest, PaperFinalApproachFreezesGoalAtLastGoodGrasp) {
   GraspStateMachineConfig config;
   config.final_track_distance_m = 0.0;  // the paper's open-loop final approach

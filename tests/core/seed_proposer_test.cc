@@ -3,7 +3,9 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <stdexcept>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -137,6 +139,60 @@ TEST(SeedProposerTest, TheThinWallRuleNeedsTheTopWithinTheFingersReach) {
     // the wall may go on at most 2 cm past the fingers' base, 4.5 cm above the TCP
     EXPECT_GT(g.T_base_grasp.translation().z(), 0.2 - 0.045 - 0.02 - 0.005) << g.T_base_grasp.translation().transpose();
   }
+}
+
+/// Rates every crop the same, so that the proposer's own tests decide what is ranked.
+class ConstantEvaluator final : public GraspEvaluator {
+ public:
+  void Evaluate(const CropBatch& crops, std::span<float> out_quality) override {
+    ASSERT_EQ(out_quality.size(), static_cast<std::size_t>(crops.num_crops));
+    for (float& q : out_quality) q = 0.5f;
+  }
+};
+
+// A box taller than the opening, seen level from the front: the face's points in the slab pass
+// the antipodal test as caps facing the approach, whatever lies beyond the slab. Closing up
+// and down, or across the face off its centre, a finger would arrive inside the box; the hand
+// rule leaves only the grasps across it whose fingers clear it.
+TEST(SeedProposerTest, TheHandRuleRejectsAFingerArrivingInsideTheTarget) {
+  const synthetic::SceneBox box{synthetic::Pose({0.5, 0.0, 0.06}), {0.03, 0.03, 0.06}};  // 6 × 6 × 12 cm
+  const SceneView view = RenderWall(box, LevelCamera(0.06));
+  ConstantEvaluator evaluator;
+  SeedProposerConfig config;
+  config.top_down = false;
+  config.num_points = 128;
+  config.max_feasibility_checks = 100000;  // rank every candidate
+  // (level grasps closing up and down over the face's middle, level grasps closing across,
+  // the largest sideways offset of the latter from the face's centre, m)
+  const auto level_grasps = [&](double hand_collision_depth_m) {
+    config.hand_collision_depth_m = hand_collision_depth_m;
+    const SeedProposal proposal = SeedProposer(config, evaluator).Propose(view.frame, view.mask);
+    int across = 0, up_down = 0;
+    double offset = 0.0;
+    for (const ProposedGrasp& g : proposal.ranked) {
+      const Isometry3d& T = g.T_base_grasp;
+      if (std::abs(T.linear().col(2).z()) > 0.3) continue;  // not a level approach
+      const double vertical = std::abs(T.linear().col(1).z());
+      if (vertical > 0.95 && std::abs(T.translation().y()) < 0.01) ++up_down;  // over the face's middle
+      if (vertical < 0.05) {
+        ++across;
+        offset = std::max(offset, std::abs(T.translation().y()));
+      }
+    }
+    return std::tuple{up_down, across, offset};
+  };
+  // off: a finger in the face, closing up and down or across it off its centre
+  const auto [up_down_off, across_off, offset_off] = level_grasps(0.0);
+  EXPECT_GT(up_down_off, 10);
+  EXPECT_GT(offset_off, 0.015);
+  // on: only the grasps across it whose fingers (4 cm from the centre) clear its 3 cm half-width
+  const auto [up_down_on, across_on, offset_on] = level_grasps(SeedProposerConfig{}.hand_collision_depth_m);
+  EXPECT_EQ(up_down_on, 0) << "of " << up_down_off;
+  EXPECT_GT(across_on, 0);
+  EXPECT_LT(offset_on, 0.01 + 0.003);
+
+  config.hand_collision_depth_m = -0.001;
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
 }
 
 TEST(SeedProposerTest, ProposesATopGraspOnTheBoxThatTheEvaluatorLikes) {
