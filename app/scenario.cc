@@ -603,7 +603,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
                             "reached_iterations", "still_max_speed_mps", "still_window_s", "final_tolerance_m", "final_tolerance_deg", "final_track_distance_m",
                             "final_approach_timeout_s", "close_timeout_s", "drop_confirm_s", "grasp_speed_mps",
-                            "grasp_force_n", "max_empty_grasp_retries", "lift_height_m",
+                            "grasp_force_n", "max_empty_grasp_retries", "lift_mode", "lift_height_m",
                             "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
                             "grasp_deadline_s", "servo_speed_mps", "approach_speed_mps",
                             "lift_speed_mps", "back_off_speed_mps", "approach_adds_object_speed"});
@@ -659,6 +659,16 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   number("grasp_speed_mps", &c.grasp_speed_mps, Interval::OpenClosed(0.0, 0.2));
   number("grasp_force_n", &c.grasp_force_n, Interval::OpenClosed(0.0, 70.0));
   count("max_empty_grasp_retries", &c.max_empty_grasp_retries, 0);
+  if (const auto v = map->Find("lift_mode")) {
+    const std::string name = v->AsString();
+    if (name == "raise") {
+      c.lift_mode = core::GraspStateMachineConfig::LiftMode::kRaise;
+    } else if (name == "back_out") {
+      c.lift_mode = core::GraspStateMachineConfig::LiftMode::kBackOut;
+    } else {
+      v->Fail("unknown lift_mode " + Quote(name) + " (known: raise, back_out)");
+    }
+  }
   number("lift_height_m", &c.lift_height_m, Interval::OpenClosed(0.0, 1.0));
   number("back_off_distance_m", &c.back_off_distance_m, Interval::OpenClosed(0.0, 1.0));
   number("timeout_s", &c.timeout_s, budget);

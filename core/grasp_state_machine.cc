@@ -84,6 +84,7 @@ std::string_view to_string(GraspOutcome outcome) {
 GraspStateMachineConfig GraspStateMachineConfig::Handover() {
   GraspStateMachineConfig config;
   config.grasp_deadline_s = 20.0;
+  config.lift_mode = LiftMode::kBackOut;
   return config;
 }
 
@@ -134,7 +135,7 @@ void GraspStateMachineConfig::Validate() const {
             empty_grasp_max_width_m < gripper_open_width_m,
         "empty_grasp_max_width_m", empty_grasp_max_width_m, ">= 0 and < gripper_open_width_m");
   count("max_empty_grasp_retries", max_empty_grasp_retries, 0);
-  if (lift_mode == LiftMode::kRaise) {
+  if (lift_mode != LiftMode::kRetreatPose) {
     positive("lift_height_m", lift_height_m);
   } else if (!IsRigid(T_base_retreat)) {
     errors << "\n  T_base_retreat = " << Describe(T_base_retreat)
@@ -366,6 +367,8 @@ void GraspStateMachine::StepClosing(double time_s, const Eigen::Isometry3d& T_ba
   if (gripper_state.is_grasped) {
     if (config_.lift_mode == GraspStateMachineConfig::LiftMode::kRaise) {
       T_base_goal_ = Eigen::Translation3d(0.0, 0.0, config_.lift_height_m) * T_base_tcp;
+    } else if (config_.lift_mode == GraspStateMachineConfig::LiftMode::kBackOut) {
+      T_base_goal_ = T_base_tcp * Eigen::Translation3d(0.0, 0.0, -config_.lift_height_m);
     } else {
       T_base_goal_ = config_.T_base_retreat;
     }

@@ -64,6 +64,10 @@ struct GraspStateMachineConfig {
   enum class LiftMode {
     kRaise,         ///< lift_height_m straight up (+z of the base frame) from the TCP pose
     kRetreatPose,   ///< to the fixed Cartesian pose T_base_retreat
+    /// lift_height_m back along the grasp's approach (−z of the TCP frame), the way the hand
+    /// came: a handover's object leaves the person's hand towards the robot, not up into the
+    /// fingers that held it from above
+    kBackOut,
   };
 
   // handover init (FACTS)
@@ -124,7 +128,7 @@ struct GraspStateMachineConfig {
 
   // lift
   LiftMode lift_mode = LiftMode::kRaise;
-  double lift_height_m = 0.15;  ///< used by LiftMode::kRaise
+  double lift_height_m = 0.15;  ///< used by LiftMode::kRaise and kBackOut
   Eigen::Isometry3d T_base_retreat = Eigen::Isometry3d::Identity();  ///< LiftMode::kRetreatPose
 
   // back-off
@@ -148,7 +152,8 @@ struct GraspStateMachineConfig {
   double lift_speed_mps = 0.10;      ///< kLifting
   double back_off_speed_mps = 0.15;  ///< kBackOff
 
-  /// The defaults with the paper's handover success window (grasp_deadline_s = 20).
+  /// The defaults with the paper's handover success window (grasp_deadline_s = 20) and
+  /// LiftMode::kBackOut.
   static GraspStateMachineConfig Handover();
 
   /// Throws std::invalid_argument listing every field that is out of range, with its value.

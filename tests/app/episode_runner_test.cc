@@ -247,10 +247,10 @@ latency: fixed:0.02s
 tracker: {adaptive_sampling: false, motion_compensation: false, num_draws: 24, predictor: kalman,
           pitch_range_deg: 10.0}
 grasp: {mode: static, settle_s: 2.0, reached_iterations: 3, reached_tolerance_deg: 8.0,
-        grasp_deadline_s: 30.0}
+        grasp_deadline_s: 30.0, still_max_speed_mps: 0.02, still_window_s: 0.4, lift_mode: back_out}
 seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: [0.02], time_s: 0.5,
                 camera: {eye_m: [1.0, 0.0, 1.0], target_m: [0.5, 0.0, 0.0]}, thin_wall_max_m: 0.005,
-                repropose_after_s: 3.5, max_reproposals: 1}
+                hand_collision_depth_m: 0.004, repropose_after_s: 3.5, max_reproposals: 1}
 )",
                                             "sections.yaml");
   EXPECT_EQ(s.method, EpisodeMethod::kOpenLoop);
@@ -266,6 +266,10 @@ seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: 
   EXPECT_EQ(s.grasp.config.reached_iterations, 3);
   EXPECT_NEAR(s.grasp.config.reached_tolerance_rad, 8.0 * std::numbers::pi / 180.0, 1e-12);
   EXPECT_DOUBLE_EQ(s.grasp.config.grasp_deadline_s, 30.0);
+  EXPECT_DOUBLE_EQ(s.grasp.config.still_max_speed_mps, 0.02);
+  EXPECT_DOUBLE_EQ(s.grasp.config.still_window_s, 0.4);
+  EXPECT_EQ(s.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kBackOut);
+  EXPECT_DOUBLE_EQ(s.seed_proposal.proposer.hand_collision_depth_m, 0.004);
   EXPECT_DOUBLE_EQ(s.seed_proposal.calibration_translation_sigma_m, 0.0);
   EXPECT_EQ(s.seed_proposal.proposer.num_points, 10);
   EXPECT_EQ(s.seed_proposal.proposer.depths_m, std::vector<double>{0.02});
@@ -279,6 +283,11 @@ seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: 
   const Scenario handover = LoadScenario(kSource + "/scenarios/handover_bottle.yaml");
   EXPECT_EQ(handover.grasp.mode, GraspMode::kHandover);
   EXPECT_DOUBLE_EQ(handover.grasp.config.grasp_deadline_s, 20.0);
+  EXPECT_EQ(handover.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kBackOut);
+  EXPECT_TRUE(std::isinf(handover.grasp.config.still_max_speed_mps));  // a handover does not wait
+  const Scenario turntable = LoadScenario(kSource + "/scenarios/turntable_can.yaml");
+  EXPECT_DOUBLE_EQ(turntable.grasp.config.still_max_speed_mps, 0.01);  // the paper's protocol
+  EXPECT_EQ(turntable.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kRaise);
   EXPECT_EQ(handover.method, EpisodeMethod::kVfas);
   EXPECT_EQ(handover.latency.kind, LatencyModel::Kind::kMeasured);
 }
@@ -320,6 +329,9 @@ TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
   ExpectScenarioError("grasp: {mode: handover}\n", "mode handover needs a `human` section");
   ExpectScenarioError("grasp: {reached_iterations: 0}\n", "grasp.reached_iterations");
   ExpectScenarioError("grasp: {servo_start_min_score: 1.0}\n", "servo_start_min_score");
+  ExpectScenarioError("grasp: {lift_mode: fling}\n", "unknown lift_mode 'fling' (known: raise, back_out)");
+  ExpectScenarioError("grasp: {still_max_speed_mps: 0}\n", "grasp.still_max_speed_mps");
+  ExpectScenarioError("seed_proposal: {hand_collision_depth_m: -0.001}\n", "seed_proposal.hand_collision_depth_m");
   ExpectScenarioError("seed_proposal: {min_range_m: 2.0, max_range_m: 1.0}\n", "must be greater than min_range_m");
   ExpectScenarioError("seed_proposal: {depths_m: []}\n", "seed_proposal.depths_m");
   ExpectScenarioError("seed_proposal: {thin_wall_max_m: 0.1}\n", "seed_proposal.thin_wall_max_m");

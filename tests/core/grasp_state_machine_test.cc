@@ -767,6 +767,25 @@ TEST(GraspStateMachineTest, LiftCanGoToARetreatPose) {
   EXPECT_EQ(h.Tick(NoEstimate()).outcome, GraspOutcome::kSuccess);
 }
 
+// A handover backs the object out of the person's hand the way the gripper came in.
+TEST(GraspStateMachineTest, HandoverLiftBacksOutAlongTheApproach) {
+  const GraspStateMachineConfig config = GraspStateMachineConfig::Handover();
+  EXPECT_EQ(config.lift_mode, GraspStateMachineConfig::LiftMode::kBackOut);
+  EXPECT_EQ(GraspStateMachineConfig{}.lift_mode, GraspStateMachineConfig::LiftMode::kRaise);
+  Harness h(config);
+  const Isometry3d G = SomeGrasp();
+  h.StartFromSeed(G);
+  h.ServoToClosing(G);
+  h.gripper_state = HoldingGripper();
+  const Isometry3d tcp = h.T_base_tcp;
+  const GraspCommand c = h.Tick(NoEstimate());
+  ASSERT_EQ(c.phase, GraspPhase::kLifting);
+  // 15 cm back along the TCP's −z, orientation kept
+  ExpectPoseNear(c.T_base_goal, tcp * Translation3d(0.0, 0.0, -0.15));
+  EXPECT_NEAR((c.T_base_goal.translation() - tcp.translation()).dot(tcp.linear().col(2)), -0.15, 1e-12);
+  EXPECT_EQ(h.Tick(NoEstimate()).outcome, GraspOutcome::kSuccess);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Misuse
 
