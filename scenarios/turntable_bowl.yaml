@@ -1,5 +1,5 @@
 # The paper's moving-object experiment: a bowl riding a turntable at radius 10 cm
-# (ω = 2π/10 rad/s, so 6.3 cm/s), starting 1 s in, in a random direction, stopping at a random
+# (ω = 2π/10 rad/s, so 6.3 cm/s), starting 0.3 s in, in a random direction, stopping at a random
 # goal 60°–120° away. The robot holds still above the disc here; `vfas run` closes the loop.
 # The campaign scenarios/campaigns/turntable.yaml varies the object and the radius (6, 10, 14 cm).
 name: turntable_bowl
@@ -17,7 +17,10 @@ turntable:
   disc_top_center_m: [0.55, 0.0, 0.05]
   disc_radius_m: 0.2
   angular_speed_radps: 0.6283185307179586   # 2π/10
-  start_time_s: 1.0
+  # The paper commands the turntable when the robot is at the pre-grasp; ours starts as the
+  # robot sets off for it (it arrives about 1 s in), so that the object is already moving when
+  # the robot gets there and the robot tracks it to its stop (grasp.still_max_speed_mps).
+  start_time_s: 0.3
   direction: random
   goal_deg: [60.0, 120.0]
   riders:

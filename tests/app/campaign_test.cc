@@ -123,13 +123,27 @@ TEST(CampaignTest, EveryTryDrawsItsOwnTurntableMotion) {
   std::filesystem::remove(path);
 }
 
+/// A folder of campaign files for one test, removed with it.
+class CampaignFiles {
+ public:
+  explicit CampaignFiles(const std::string& name)
+      : dir_(std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(dir_);
+  }
+  ~CampaignFiles() { std::filesystem::remove_all(dir_); }
+  /// Writes `text` to the file `name` in the folder; returns its path.
+  std::string Write(const std::string& name, const std::string& text) const {
+    std::ofstream(dir_ / name) << text;
+    return (dir_ / name).string();
+  }
+
+ private:
+  std::filesystem::path dir_;
+};
+
 TEST(CampaignTest, BadOverridesAndFilesAreClearErrors) {
-  const auto dir = std::filesystem::temp_directory_path() / ("vfas_campaign_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  auto write = [&](const std::string& name, const std::string& text) {
-    std::ofstream(dir / name) << text;
-    return (dir / name).string();
-  };
+  const CampaignFiles files("vfas_campaign");
+  const auto write = [&](const std::string& name, const std::string& text) { return files.Write(name, text); };
   const std::string scenario = std::string(VFAS_SOURCE_DIR) + "/scenarios/handover_bowl.yaml";
   try {
     LoadCampaign(write("missing.yaml", "scenarios: [nope.yaml]\n"));
@@ -153,16 +167,11 @@ TEST(CampaignTest, BadOverridesAndFilesAreClearErrors) {
   } catch (const ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("objects[5].name"), std::string::npos) << e.what();
   }
-  std::filesystem::remove_all(dir);
 }
 
 TEST(CampaignTest, ATiedKeyTakesItsVaryKeysValueAndBadTiesAreErrors) {
-  const auto dir = std::filesystem::temp_directory_path() / ("vfas_campaign_tie_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  auto write = [&](const std::string& name, const std::string& text) {
-    std::ofstream(dir / name) << text;
-    return (dir / name).string();
-  };
+  const CampaignFiles files("vfas_campaign_tie");
+  const auto write = [&](const std::string& name, const std::string& text) { return files.Write(name, text); };
   const std::string head = "scenarios: [" + std::string(VFAS_SOURCE_DIR) + "/scenarios/turntable_can.yaml]\n" +
                            "vary: {tracker.adaptive_sampling: [false, true], tracker.num_draws: [16, 32]}\n";
   const Campaign c = LoadCampaign(write("tie.yaml", head + "tie: {tracker.motion_compensation: tracker.adaptive_sampling}\n"));
@@ -190,7 +199,6 @@ TEST(CampaignTest, ATiedKeyTakesItsVaryKeysValueAndBadTiesAreErrors) {
   EXPECT_NE(e.find("'tracker.num_draws' is also a vary key"), std::string::npos) << e;
   e = error("set.yaml", head + "set: {tracker.motion_compensation: true}\ntie: {tracker.motion_compensation: tracker.adaptive_sampling}\n");
   EXPECT_NE(e.find("'tracker.motion_compensation' is also in 'set'"), std::string::npos) << e;
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
