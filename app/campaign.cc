@@ -127,6 +127,12 @@ std::vector<std::string> ReadDimensionList(const YamlValue& value,
   return list;
 }
 
+// Fails at `where` unless `key` is one of `vary_keys`, naming them.
+void RequireVaryKey(const YamlValue& where, const std::string& key, const std::vector<std::string>& vary_keys) {
+  if (std::find(vary_keys.begin(), vary_keys.end(), key) != vary_keys.end()) return;
+  where.Fail(Quote(key) + " is not a vary key (vary keys: " + (vary_keys.empty() ? "none" : Join(vary_keys)) + ")");
+}
+
 CampaignReport ReadReport(const YamlValue& value, const std::string& source_name,
                           const std::vector<Axis>& axes, const std::vector<std::string>& scenario_stems,
                           const std::vector<SuccessCriterion>& criteria) {
@@ -140,9 +146,7 @@ CampaignReport ReadReport(const YamlValue& value, const std::string& source_name
     const YamlMap names = YamlMap::WithAnyKeys(*v);
     for (const auto& [name, key] : names.entries()) {
       const std::string key_path = key.AsString();
-      if (std::find(vary_keys.begin(), vary_keys.end(), key_path) == vary_keys.end()) {
-        key.Fail(Quote(key_path) + " is not a vary key (vary keys: " + (vary_keys.empty() ? "none" : Join(vary_keys)) + ")");
-      }
+      RequireVaryKey(key, key_path, vary_keys);
       const bool builtin = std::find(kBuiltinDimensions.begin(), kBuiltinDimensions.end(), name) != kBuiltinDimensions.end();
       const bool reserved = name == "criterion" || name == "success_rate";
       if (builtin || reserved || std::find(vary_keys.begin(), vary_keys.end(), name) != vary_keys.end()) {
@@ -328,11 +332,8 @@ Campaign LoadCampaignFromString(const std::string& yaml_text, const std::string&
     const YamlMap tie = YamlMap::WithAnyKeys(*v);
     for (const auto& [key, target] : tie.entries()) {
       const std::string vary_key = target.AsString();
+      RequireVaryKey(target, vary_key, campaign.vary_keys);
       const auto axis = std::find_if(axes.begin(), axes.end(), [&](const Axis& a) { return a.key_path == vary_key; });
-      if (axis == axes.end()) {
-        target.Fail(Quote(vary_key) + " is not a vary key (vary keys: " +
-                    (campaign.vary_keys.empty() ? "none" : Join(campaign.vary_keys)) + ")");
-      }
       const bool varied = std::find(campaign.vary_keys.begin(), campaign.vary_keys.end(), key) != campaign.vary_keys.end();
       const bool set = std::any_of(settings.begin(), settings.end(), [&](const ScenarioOverride& o) { return o.key_path == key; });
       if (varied || set) {

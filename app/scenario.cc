@@ -601,7 +601,8 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "handover_init_min_score", "servo_start_min_score", "track_min_score",
                             "lost_track_timeout_s", "max_reacquisitions", "pregrasp_offset_m",
                             "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
-                            "reached_iterations", "still_max_speed_mps", "still_window_s", "final_tolerance_m", "final_tolerance_deg", "final_track_distance_m",
+                            "reached_iterations", "still_max_speed_mps", "still_window_s", "final_tolerance_m",
+                            "final_tolerance_deg", "final_track_distance_m",
                             "final_approach_timeout_s", "close_timeout_s", "drop_confirm_s", "grasp_speed_mps",
                             "grasp_force_n", "max_empty_grasp_retries", "lift_mode", "lift_height_m",
                             "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
@@ -690,7 +691,8 @@ SeedProposalSpec ReadSeedProposal(const YamlValue& value) {
                             "calibration_translation_sigma_m", "calibration_rotation_sigma_deg",
                             "grasp_translation_sigma_m", "grasp_rotation_sigma_deg", "num_points",
                             "num_rotations", "depths_m", "max_approach_tilt_deg", "top_down",
-                            "thin_wall_max_m", "hand_collision_depth_m", "antipodal_cone_deg", "max_feasibility_checks", "feasibility_weight"});
+                            "thin_wall_max_m", "hand_collision_depth_m", "antipodal_cone_deg", "max_feasibility_checks",
+                            "feasibility_weight"});
   SeedProposalSpec spec;
   if (const auto v = map.Find("camera")) spec.camera = ReadViewCamera(*v);
   twin::WristCameraConfig& d = spec.depth;

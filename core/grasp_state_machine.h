@@ -9,9 +9,9 @@
 /// All poses are in the robot base frame; T_base_tcp and T_base_grasp follow the grasp
 /// convention of core/grasp_types.h (z approach, y closing).
 
+#include <deque>
 #include <limits>
 #include <numbers>
-#include <deque>
 #include <optional>
 #include <string_view>
 

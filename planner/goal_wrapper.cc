@@ -232,10 +232,11 @@ bool GoalWrapper::ServoStep(const Eigen::Isometry3d& T_base_goal, double dt_s, d
 }
 
 bool GoalWrapper::EscapeStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps,
-                             TargetContact contact, Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const {
+                             double clearance_m, TargetContact contact, Eigen::VectorXd* q_next,
+                             Eigen::VectorXd* qd_next) const {
   // one tick moves at most speed × dt (a few millimetres): its end's clearance decides
   const double horizon = world_.config().margin_m + config_.slowdown_distance_m;
-  double best = world_.Clearance(q_cmd_, contact, horizon);
+  double best = clearance_m;
   bool found = false;
   const auto consider = [&](const Eigen::Isometry3d& T_goal) {
     Eigen::VectorXd q, qd;
@@ -414,7 +415,7 @@ TickResult GoalWrapper::Tick(const Eigen::Isometry3d& T_base_goal, const core::J
   if (!world_.IsValid(q_cmd_, contact)) {
     ClearPlan();
     Eigen::VectorXd q_next, qd_next;
-    if (EscapeStep(T_base_goal, dt_s, speed_cap, contact, &q_next, &qd_next)) {
+    if (EscapeStep(T_base_goal, dt_s, speed_cap, result.clearance_m, contact, &q_next, &qd_next)) {
       q_cmd_ = q_next;
       qd_cmd_ = qd_next;
       return finish(WrapperStatus::kEscaping);

@@ -148,7 +148,8 @@ class GoalWrapper final {
                     Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const;
   // a step out of a margin the command lies in: true with the step that widens the clearance
   // (towards the goal if that does, else along the best of the escape directions)
-  bool EscapeStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps,
+  // (`clearance_m`: the command's, capped at margin + slowdown_distance as the tick measures it)
+  bool EscapeStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps, double clearance_m,
                   TargetContact contact, Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const;
   // a servo step into q_next / qd_next; false when it is not free
   bool ServoStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps, double speed_scale,
