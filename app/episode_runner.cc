@@ -152,6 +152,7 @@ const char* PredictorName(PredictorKind kind) {
     case PredictorKind::kNone: return "none";
     case PredictorKind::kConstantVelocity: return "constant_velocity";
     case PredictorKind::kKalman: return "kalman";
+    case PredictorKind::kMotionField: return "motion_field";
   }
   return "unknown";
 }
@@ -162,9 +163,11 @@ core::GraspPredictorConfig PredictorConfig(const TrackerSpec& spec) {
     case PredictorKind::kNone: config.kind = core::GraspPredictorConfig::Kind::kNone; break;
     case PredictorKind::kConstantVelocity: config.kind = core::GraspPredictorConfig::Kind::kConstantVelocity; break;
     case PredictorKind::kKalman: config.kind = core::GraspPredictorConfig::Kind::kKalman; break;
+    case PredictorKind::kMotionField: config.kind = core::GraspPredictorConfig::Kind::kMotionField; break;
   }
   config.acceleration_sigma_mps2 = spec.predictor_acceleration_mps2;
   config.measurement_sigma_m = spec.predictor_measurement_m;
+  config.velocity_smoothing_s = spec.predictor_velocity_smoothing_s;
   return config;
 }
 
@@ -520,26 +523,32 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                           scenario.seed_proposal.repropose_after_s > 0.0;
   nlohmann::json reproposals = nlohmann::json::array();
   double last_look_s = 0.0;  // a look that found nothing waits as long again before the next
+  std::optional<double> pregrasp_unreachable_since;  // the wrapper's goal at the pre-grasp: no IK since
   const auto maybe_repropose = [&](double t) {
-    if (!reproposes || machine.phase() != GraspPhase::kTracking ||
-        static_cast<int>(reproposals.size()) >= scenario.seed_proposal.max_reproposals ||
-        t - std::max(machine.last_tracked_time_s(), last_look_s) < scenario.seed_proposal.repropose_after_s) {
-      return;
-    }
+    if (!reproposes || static_cast<int>(reproposals.size()) >= scenario.seed_proposal.max_reproposals) return;
+    const double wait_s = scenario.seed_proposal.repropose_after_s;
+    const bool lost = machine.phase() == GraspPhase::kTracking &&
+                      t - std::max(machine.last_tracked_time_s(), last_look_s) >= wait_s;
+    const bool unreachable = machine.phase() == GraspPhase::kPreGrasp && pregrasp_unreachable_since &&
+                             t - std::max(*pregrasp_unreachable_since, last_look_s) >= wait_s;
+    if (!lost && !unreachable) return;
     const SeedProposalResult again = propose(static_cast<int>(reproposals.size()) + 1);
-    reproposals.push_back(ProposalJson(again));
+    nlohmann::json look = ProposalJson(again);
+    look["reason"] = lost ? "nothing_tracked" : "pregrasp_unreachable";
+    reproposals.push_back(std::move(look));
     last_look_s = t;
     if (!again.proposal.found) {
       spdlog::info("t = {:.3f} s: nothing tracked; the new proposal found no grasp either", t);
       return;
     }
-    spdlog::info("t = {:.3f} s: nothing tracked for {:.1f} s: restarting from a new proposal", t,
-                 scenario.seed_proposal.repropose_after_s);
+    spdlog::info("t = {:.3f} s: {} for {:.1f} s: restarting from a new proposal", t,
+                 lost ? "nothing tracked" : "the pre-grasp unreachable", wait_s);
     machine.StartFromSeed(t, again.T_base_seed);
     tracker.Reset();
     predictor.Reset();
     pending.reset();  // stepped around the old seed
     view_unreachable = false;
+    pregrasp_unreachable_since.reset();
     next_frame_index = frame_index_at(t);
   };
 
@@ -569,7 +578,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       if (pending && step >= pending->apply_step) {
         core::GraspEstimate estimate = pending->result.estimate();
         if (predicting && estimate.valid && estimate.score > grasp.config.track_min_score) {
-          predictor.Update(estimate.T_base_grasp, estimate.timestamp_s);
+          predictor.Update(estimate.T_base_grasp, estimate.timestamp_s,
+                           estimate.velocity_valid ? std::optional(estimate.v_base_mps) : std::nullopt);
           estimate.T_base_grasp.translation() += predictor.Displacement(t);
         }
         const GraspPhase before = machine.phase();
@@ -710,6 +720,11 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                          {"clearance_m", nearest.distance_m}});
       }
       last_wrapper_status = result.status;
+      if (started && machine.phase() == GraspPhase::kPreGrasp && result.status == planner::WrapperStatus::kUnreachable) {
+        if (!pregrasp_unreachable_since) pregrasp_unreachable_since = t;
+      } else {
+        pregrasp_unreachable_since.reset();
+      }
       // a viewing pose the robot cannot reach: it tracks from where it is (holding)
       if (viewing && result.status == planner::WrapperStatus::kUnreachable) {
         view_unreachable = true;

@@ -491,7 +491,7 @@ void ValidateAt(const YamlValue& where, Validate validate) {
 TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   const YamlMap map(value, {"evaluator", "weights", "adaptive_sampling", "motion_compensation",
                             "predictor", "predictor_lead_s", "predictor_acceleration_mps2",
-                            "predictor_measurement_m", "num_draws", "translation_range_m",
+                            "predictor_measurement_m", "predictor_velocity_smoothing_s", "num_draws", "translation_range_m",
                             "pitch_range_deg", "yaw_range_deg", "growth_factor", "max_scale",
                             "good_score", "noise_copies", "noise_stddev_m", "points_per_crop",
                             "loop_period_s", "max_depth_samples", "motion_radius_m",
@@ -537,8 +537,10 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
       spec.predictor = PredictorKind::kConstantVelocity;
     } else if (name == "kalman") {
       spec.predictor = PredictorKind::kKalman;
+    } else if (name == "motion_field") {
+      spec.predictor = PredictorKind::kMotionField;
     } else {
-      v->Fail("unknown predictor " + Quote(name) + " (known: none, constant_velocity, kalman)");
+      v->Fail("unknown predictor " + Quote(name) + " (known: none, constant_velocity, kalman, motion_field)");
     }
   }
   if (const auto v = map.Find("predictor_lead_s")) spec.predictor_lead_s = v->AsDouble(Interval::Closed(0.0, 1.0));
@@ -547,6 +549,9 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   }
   if (const auto v = map.Find("predictor_measurement_m")) {
     spec.predictor_measurement_m = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
+  }
+  if (const auto v = map.Find("predictor_velocity_smoothing_s")) {
+    spec.predictor_velocity_smoothing_s = v->AsDouble(Interval::OpenClosed(0.0, 10.0));
   }
   // `<who>_penalty`, `<who>_grasp_clearance_m`, `<who>_pregrasp_clearance_m`
   const auto read_penalty = [&](const std::string& who, ClearancePenaltySpec* penalty) {
@@ -605,7 +610,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "final_tolerance_deg", "final_track_distance_m",
                             "final_approach_timeout_s", "close_timeout_s", "drop_confirm_s", "grasp_speed_mps",
                             "grasp_force_n", "max_empty_grasp_retries", "lift_mode", "lift_height_m",
-                            "back_off_distance_m", "timeout_s", "pregrasp_timeout_s",
+                            "back_off_distance_m", "back_off_timeout_s", "timeout_s", "pregrasp_timeout_s",
                             "grasp_deadline_s", "servo_speed_mps", "approach_speed_mps",
                             "lift_speed_mps", "back_off_speed_mps", "approach_adds_object_speed"});
     if (const auto v = map->Find("mode")) {
@@ -655,6 +660,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   number("final_track_distance_m", &c.final_track_distance_m, Interval::Closed(0.0, 0.5));
   degrees("final_tolerance_deg", &c.final_tolerance_rad);
   number("final_approach_timeout_s", &c.final_approach_timeout_s, budget);
+  number("back_off_timeout_s", &c.back_off_timeout_s, budget);
   number("close_timeout_s", &c.close_timeout_s, budget);
   number("drop_confirm_s", &c.drop_confirm_s, Interval::Closed(0.0, 10.0));
   number("grasp_speed_mps", &c.grasp_speed_mps, Interval::OpenClosed(0.0, 0.2));

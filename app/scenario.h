@@ -122,6 +122,7 @@ enum class PredictorKind {
   kNone,              ///< the paper: only the motion field's shift of the seed
   kConstantVelocity,  ///< finite-difference velocity of the tracked grasp
   kKalman,            ///< constant-velocity Kalman filter on the tracked grasp's position
+  kMotionField,       ///< the motion field's measured velocity near the grasp, low-pass filtered
 };
 
 /// `tracker:`: the VFAS tracker, its evaluator and the motion predictor.
@@ -150,6 +151,8 @@ struct TrackerSpec {
   double predictor_acceleration_mps2 = 1.0;
   /// Kalman: measurement noise of the tracked position, m.
   double predictor_measurement_m = 0.005;
+  /// Motion field: time constant of the measured velocity's low-pass filter, s.
+  double predictor_velocity_smoothing_s = 0.1;
   /// Applied when the scene has a human (handovers); the pre-grasp needs the planner's human
   /// margin.
   ClearancePenaltySpec human_penalty{1.0, 0.01, 0.04};

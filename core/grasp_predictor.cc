@@ -32,6 +32,7 @@ void GraspPredictorConfig::Validate() const {
   Require(positive(measurement_sigma_m), "measurement_sigma_m", measurement_sigma_m, "finite and > 0");
   Require(positive(max_speed_mps), "max_speed_mps", max_speed_mps, "finite and > 0");
   Require(positive(max_age_s), "max_age_s", max_age_s, "finite and > 0");
+  Require(positive(velocity_smoothing_s), "velocity_smoothing_s", velocity_smoothing_s, "finite and > 0");
 }
 
 GraspPredictor::GraspPredictor(const GraspPredictorConfig& config) : config_(Validated(config)) {}
@@ -39,18 +40,25 @@ GraspPredictor::GraspPredictor(const GraspPredictorConfig& config) : config_(Val
 void GraspPredictor::Reset() {
   last_time_s_.reset();
   num_updates_ = 0;
+  has_measured_velocity_ = false;
   v_.setZero();
 }
 
-void GraspPredictor::Update(const Eigen::Isometry3d& T_base_grasp, double timestamp_s) {
-  if (!T_base_grasp.matrix().allFinite() || !std::isfinite(timestamp_s)) {
-    throw std::invalid_argument("GraspPredictor::Update: the pose and timestamp must be finite");
+void GraspPredictor::Update(const Eigen::Isometry3d& T_base_grasp, double timestamp_s,
+                            const std::optional<Eigen::Vector3d>& measured_velocity_mps) {
+  if (!T_base_grasp.matrix().allFinite() || !std::isfinite(timestamp_s) ||
+      (measured_velocity_mps && !measured_velocity_mps->allFinite())) {
+    throw std::invalid_argument("GraspPredictor::Update: the pose, timestamp and velocity must be finite");
   }
   if (last_time_s_ && !(timestamp_s > *last_time_s_)) {
     throw std::invalid_argument("GraspPredictor::Update: timestamps must increase, got " +
                                 std::to_string(timestamp_s) + " s after " + std::to_string(*last_time_s_) + " s");
   }
   const Eigen::Vector3d z = T_base_grasp.translation();
+  if (config_.kind == GraspPredictorConfig::Kind::kMotionField) {
+    UpdateMeasuredVelocity(z, timestamp_s, measured_velocity_mps);
+    return;
+  }
   if (!last_time_s_ || config_.kind == GraspPredictorConfig::Kind::kNone) {
     p_ = z;
     v_.setZero();
@@ -90,9 +98,27 @@ void GraspPredictor::Update(const Eigen::Isometry3d& T_base_grasp, double timest
   ++num_updates_;
 }
 
+void GraspPredictor::UpdateMeasuredVelocity(const Eigen::Vector3d& position, double timestamp_s,
+                                            const std::optional<Eigen::Vector3d>& measured_velocity_mps) {
+  // first-order low-pass of the measured velocity; without a measurement it decays to zero
+  const double keep = last_time_s_ ? std::exp(-(timestamp_s - *last_time_s_) / config_.velocity_smoothing_s) : 0.0;
+  if (measured_velocity_mps) {
+    v_ = has_measured_velocity_ ? keep * v_ + (1.0 - keep) * *measured_velocity_mps : *measured_velocity_mps;
+    has_measured_velocity_ = true;
+  } else {
+    v_ *= keep;
+  }
+  const double speed = v_.norm();
+  if (speed > config_.max_speed_mps) v_ *= config_.max_speed_mps / speed;
+  p_ = position;
+  last_time_s_ = timestamp_s;
+  ++num_updates_;
+}
+
 Eigen::Vector3d GraspPredictor::Velocity(double time_s) const {
-  if (config_.kind == GraspPredictorConfig::Kind::kNone || num_updates_ < 2 || !last_time_s_ ||
-      time_s - *last_time_s_ > config_.max_age_s) {
+  const bool measured = config_.kind == GraspPredictorConfig::Kind::kMotionField;
+  if (config_.kind == GraspPredictorConfig::Kind::kNone || !last_time_s_ ||
+      (measured ? !has_measured_velocity_ : num_updates_ < 2) || time_s - *last_time_s_ > config_.max_age_s) {
     return Eigen::Vector3d::Zero();
   }
   return v_;

@@ -125,6 +125,7 @@ void GraspStateMachineConfig::Validate() const {
         "final_track_distance_m", final_track_distance_m, "finite and >= 0");
   positive("final_tolerance_rad", final_tolerance_rad);
   budget("final_approach_timeout_s", final_approach_timeout_s);
+  budget("back_off_timeout_s", back_off_timeout_s);
   positive("gripper_open_width_m", gripper_open_width_m);
   positive("gripper_open_speed_mps", gripper_open_speed_mps);
   positive("grasp_speed_mps", grasp_speed_mps);
@@ -305,8 +306,8 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
       break;
     case GraspPhase::kBackOff:
       if (IsTracked(estimate)) T_base_seed_ = estimate.T_base_grasp;
-      if (IsWithin(T_base_tcp, T_base_goal_, config_.reached_tolerance_m,
-                   config_.reached_tolerance_rad)) {
+      if (IsWithin(T_base_tcp, T_base_goal_, config_.reached_tolerance_m, config_.reached_tolerance_rad) ||
+          in_phase_s > config_.back_off_timeout_s) {
         last_tracked_time_s_ = time_s;  // tracking starts afresh
         EnterPhase(GraspPhase::kTracking, time_s);
       }

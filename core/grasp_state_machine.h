@@ -134,6 +134,9 @@ struct GraspStateMachineConfig {
   // back-off
   BackOffMode back_off_mode = BackOffMode::kAlongApproach;
   double back_off_distance_m = 0.10;  ///< used by BackOffMode::kAlongApproach
+  /// A back-off that has not reached its pose within this returns to tracking from where it
+  /// is (a pose out of reach, or blocked), s.
+  double back_off_timeout_s = 3.0;
   Eigen::Isometry3d T_base_home = Eigen::Isometry3d::Identity();  ///< BackOffMode::kHomePose
 
   // time budgets, s; +infinity disables one
@@ -205,6 +208,7 @@ struct GraspCommand {
 /// | kLifting            | gripper not is_grasped                             | kDone, kDropped    | hold |
 /// | kLifting            | reached (reached_tolerance_*)                      | kDone, kSuccess    | hold |
 /// | kBackOff            | reached (reached_tolerance_*)                      | kTracking          | hold |
+/// | kBackOff            | t − t_enter > back_off_timeout_s                   | kTracking          | hold |
 ///
 /// Within a phase: in kTracking, kPreGrasp and kBackOff every tracked estimate replaces the
 /// seed (and, in kPreGrasp, the goal: the pre-grasp of the new seed), so a brief dropout holds

@@ -1,6 +1,7 @@
 # Beyond the paper: objects faster than its 8.8 cm/s (a limitation it states: "faster objects
 # need a predictor"). 4 objects at radius 10 cm, turning at 1.5 and 2.5 rad/s (15 and 25 cm/s),
-# without a predictor and with a constant-velocity one fed forward, 5 tries each = 80 episodes.
+# without a predictor, with a constant-velocity one and with the motion field's velocity fed
+# forward, 5 tries each = 120 episodes.
 # The paper has no numbers here: the table shows ours only.
 name: turntable_fast
 command: run
@@ -16,10 +17,10 @@ set:
   turntable.goal_deg: [180.0, 360.0]           # 1.3-4.2 s of motion at these speeds (the paper's: 1.7-3.3 s)
 vary:
   turntable.angular_speed_radps: [1.5, 2.5]
-  tracker.predictor: [none, constant_velocity]
+  tracker.predictor: [none, constant_velocity, motion_field]
 tries: 5
 report:
-  title: "Fast objects on a turntable: no predictor vs constant velocity"
+  title: "Fast objects on a turntable: no predictor vs constant velocity vs motion field"
   names:
     omega_radps: turntable.angular_speed_radps
     predictor: tracker.predictor

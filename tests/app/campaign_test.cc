@@ -67,7 +67,7 @@ TEST(CampaignTest, TurntableVariesTheRadiusOfTheRiderAndAdaptiveSampling) {
 
 TEST(CampaignTest, FastTurntableSetsTheRadiusAndVariesSpeedAndPredictor) {
   const Campaign c = LoadCampaign(kCampaigns + "turntable_fast.yaml");
-  ASSERT_EQ(c.episodes.size(), 4u * 2u * 2u * 5u);
+  ASSERT_EQ(c.episodes.size(), 4u * 2u * 3u * 5u);
   // `set` applies to every episode and is not part of its id
   EXPECT_EQ(c.episodes[0].overrides.front().key_path, "turntable.riders[0].radius_m");
   EXPECT_EQ(c.episodes[0].id.find("radius"), std::string::npos) << c.episodes[0].id;
@@ -75,6 +75,10 @@ TEST(CampaignTest, FastTurntableSetsTheRadiusAndVariesSpeedAndPredictor) {
   std::set<std::string> speeds;
   for (const CampaignEpisode& e : c.episodes) speeds.insert(DimensionValue(c, e, LoadEpisode(e), "object_speed_cmps"));
   EXPECT_EQ(speeds, (std::set<std::string>{"15.0", "25.0"}));
+  std::set<PredictorKind> predictors;
+  for (const CampaignEpisode& e : c.episodes) predictors.insert(LoadEpisode(e).tracker.predictor);
+  EXPECT_EQ(predictors, (std::set<PredictorKind>{PredictorKind::kNone, PredictorKind::kConstantVelocity,
+                                                 PredictorKind::kMotionField}));
 }
 
 TEST(CampaignTest, StaticRunsTenScenesThreeTimesPerMethod) {

@@ -216,6 +216,27 @@ TEST(EpisodeRunnerTest, AnAttemptThatTracksNothingRestartsFromANewProposal) {
   EXPECT_TRUE(never["reproposals"].empty());
 }
 
+TEST(EpisodeRunnerTest, APreGraspOutOfReachRestartsFromANewProposal) {
+  // the fast turntable's mug, seed 2: the mug stops where the pre-grasp of the grasp tracked on
+  // it has no IK solution; the wrapper reports `unreachable` from 2.6 s on (without the new
+  // proposal the robot waits there until the episode times out)
+  const Scenario scenario = LoadScenario(kSource + "/scenarios/turntable_mug.yaml",
+                                         {{"turntable.riders[0].radius_m", "0.10"},
+                                          {"turntable.angular_acceleration_radps2", "4.0"},
+                                          {"turntable.goal_deg", "[180.0, 360.0]"},
+                                          {"turntable.angular_speed_radps", "1.5"},
+                                          {"tracker.predictor", "motion_field"},
+                                          {"seed", "2"}});
+  EpisodeOptions options = Deterministic();
+  options.latency = LatencyModel::Parse("fixed:40ms");
+  options.traces = false;
+  const nlohmann::json s = RunEpisode(scenario, options);
+  ASSERT_GE(s["reproposals"].size(), 1u) << s["control"].dump();
+  EXPECT_EQ(s["reproposals"][0]["reason"], "pregrasp_unreachable");
+  EXPECT_NEAR(s["reproposals"][0]["time_s"].get<double>(), 2.6 + 2.0, 0.5) << "repropose_after_s after the stop";
+  ExpectSuccess(s);
+}
+
 TEST(EpisodeRunnerTest, WritesTheVideoAndTheJson) {
   const fs::path dir = fs::temp_directory_path() / ("vfas_episode_" + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -247,7 +268,8 @@ latency: fixed:0.02s
 tracker: {adaptive_sampling: false, motion_compensation: false, num_draws: 24, predictor: kalman,
           pitch_range_deg: 10.0}
 grasp: {mode: static, settle_s: 2.0, reached_iterations: 3, reached_tolerance_deg: 8.0,
-        grasp_deadline_s: 30.0, still_max_speed_mps: 0.02, still_window_s: 0.4, lift_mode: back_out}
+        grasp_deadline_s: 30.0, still_max_speed_mps: 0.02, still_window_s: 0.4, lift_mode: back_out,
+        back_off_timeout_s: 2.5}
 seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: [0.02], time_s: 0.5,
                 camera: {eye_m: [1.0, 0.0, 1.0], target_m: [0.5, 0.0, 0.0]}, thin_wall_max_m: 0.005,
                 hand_collision_depth_m: 0.004, repropose_after_s: 3.5, max_reproposals: 1}
@@ -261,6 +283,15 @@ seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: 
   EXPECT_EQ(s.tracker.config.sampler.nominal_draws, 24);
   EXPECT_NEAR(s.tracker.config.sampler.pitch_range_rad, 10.0 * std::numbers::pi / 180.0, 1e-12);
   EXPECT_EQ(s.tracker.predictor, PredictorKind::kKalman);
+  const Scenario m = LoadScenarioFromString(R"(
+objects:
+  - {name: can, model: can}
+judge: {target: can}
+tracker: {predictor: motion_field, predictor_velocity_smoothing_s: 0.25}
+)",
+                                            "motion_field.yaml");
+  EXPECT_EQ(m.tracker.predictor, PredictorKind::kMotionField);
+  EXPECT_DOUBLE_EQ(m.tracker.predictor_velocity_smoothing_s, 0.25);
   EXPECT_EQ(s.grasp.mode, GraspMode::kStatic);
   EXPECT_DOUBLE_EQ(s.grasp.settle_s, 2.0);
   EXPECT_EQ(s.grasp.config.reached_iterations, 3);
@@ -268,6 +299,7 @@ seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: 
   EXPECT_DOUBLE_EQ(s.grasp.config.grasp_deadline_s, 30.0);
   EXPECT_DOUBLE_EQ(s.grasp.config.still_max_speed_mps, 0.02);
   EXPECT_DOUBLE_EQ(s.grasp.config.still_window_s, 0.4);
+  EXPECT_DOUBLE_EQ(s.grasp.config.back_off_timeout_s, 2.5);
   EXPECT_EQ(s.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kBackOut);
   EXPECT_DOUBLE_EQ(s.seed_proposal.proposer.hand_collision_depth_m, 0.004);
   EXPECT_DOUBLE_EQ(s.seed_proposal.calibration_translation_sigma_m, 0.0);
@@ -326,6 +358,7 @@ TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
   ExpectScenarioError("tracker: {weights: x.pt}\n", "tracker.weights: cannot find file 'x.pt'");
   ExpectScenarioError("tracker: {evaluator: neural}\n", "unknown evaluator 'neural'");
   ExpectScenarioError("tracker: {predictor: psychic}\n", "unknown predictor 'psychic'");
+  ExpectScenarioError("tracker: {predictor_velocity_smoothing_s: 0}\n", "predictor_velocity_smoothing_s");
   ExpectScenarioError("grasp: {mode: handover}\n", "mode handover needs a `human` section");
   ExpectScenarioError("grasp: {reached_iterations: 0}\n", "grasp.reached_iterations");
   ExpectScenarioError("grasp: {servo_start_min_score: 1.0}\n", "servo_start_min_score");

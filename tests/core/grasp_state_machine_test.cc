@@ -147,6 +147,7 @@ TEST(GraspStateMachineConfigTest, ValidateNamesEveryBadFieldAndValue) {
   config.reached_iterations = 0;
   config.timeout_s = kNan;
   config.final_track_distance_m = -0.01;
+  config.back_off_timeout_s = 0.0;
   try {
     config.Validate();
     FAIL() << "expected std::invalid_argument";
@@ -156,6 +157,7 @@ TEST(GraspStateMachineConfigTest, ValidateNamesEveryBadFieldAndValue) {
     EXPECT_NE(message.find("reached_iterations = 0"), std::string::npos) << message;
     EXPECT_NE(message.find("timeout_s = nan"), std::string::npos) << message;
     EXPECT_NE(message.find("final_track_distance_m = -0.01"), std::string::npos) << message;
+    EXPECT_NE(message.find("back_off_timeout_s = 0"), std::string::npos) << message;
   }
 }
 
@@ -554,6 +556,24 @@ TEST(GraspStateMachineTest, LostTrackBacksOffThenReacquires) {
   c = h.Tick(Estimate(G, 0.9));
   EXPECT_EQ(c.phase, GraspPhase::kPreGrasp);
   ExpectPoseNear(c.T_base_goal, P);
+}
+
+TEST(GraspStateMachineTest, ABackOffThatCannotArriveReturnsToTrackingAfterItsTimeout) {
+  Harness h;  // back_off_timeout_s 3 s
+  const Isometry3d G = SomeGrasp();
+  h.StartFromSeed(G);
+  h.time_s = 10.0;
+  ASSERT_EQ(h.Tick(Estimate(G, 0.9)).phase, GraspPhase::kPreGrasp);
+  h.time_s = 11.05;
+  ASSERT_EQ(h.Tick(NoEstimate(), /*follow_goal=*/false).phase, GraspPhase::kBackOff);
+  // the arm cannot reach the back-off pose (out of reach): it stays where it is
+  while (h.time_s < 11.05 + 3.0) ASSERT_EQ(h.Tick(NoEstimate(), false).phase, GraspPhase::kBackOff) << h.time_s;
+  const GraspCommand c = h.Tick(NoEstimate(), false);
+  EXPECT_EQ(c.phase, GraspPhase::kTracking);
+  EXPECT_TRUE(c.hold);
+  EXPECT_NEAR(h.entered_s, 11.05 + 3.0, 0.051);
+  EXPECT_DOUBLE_EQ(h.machine.last_tracked_time_s(), h.entered_s) << "tracking starts afresh";
+  EXPECT_EQ(h.Tick(Estimate(G, 0.9)).phase, GraspPhase::kPreGrasp) << "and re-acquires";
 }
 
 TEST(GraspStateMachineTest, LowScoresForTooLongAreALostTrack) {
