@@ -56,8 +56,8 @@ SeedProposalResult ProposeSeed(const SeedProposalSpec& spec, const twin::SimWorl
   std::vector<twin::DrawItem> items;
   const Eigen::Isometry3d T_world_object = target.T_world_object();
   for (const twin::Shape& shape : target.model().visual) {
-    items.push_back({target_renderer.AddMesh(twin::Tessellate(shape)), T_world_object * shape.T_body_shape, shape.color,
-                     shape.texture});
+    items.push_back(
+        twin::ShapeItem(target_renderer.AddMesh(twin::Tessellate(shape)), shape, T_world_object * shape.T_body_shape));
   }
   target_renderer.Render(items, view, &target_out);
 

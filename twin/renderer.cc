@@ -186,6 +186,10 @@ struct GpuMesh {
 
 }  // namespace
 
+DrawItem ShapeItem(MeshId mesh, const Shape& shape, const Eigen::Isometry3d& T_world_mesh) {
+  return DrawItem{mesh, T_world_mesh, shape.color, shape.texture};
+}
+
 EglPlatform ParseEglPlatform(const std::string& name) {
   if (name == "auto") return EglPlatform::kAuto;
   if (name == "surfaceless") return EglPlatform::kSurfaceless;

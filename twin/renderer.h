@@ -39,6 +39,9 @@ struct DrawItem {
   float texture = 0.0f;  ///< Shape::texture: contrast of the printed pattern, in the mesh frame
 };
 
+/// `shape` drawn with `mesh` (its tessellation) at T_world_mesh, in the shape's colour and print.
+DrawItem ShapeItem(MeshId mesh, const Shape& shape, const Eigen::Isometry3d& T_world_mesh);
+
 /// A pinhole view: intrinsics, pose of the optical frame (z forward, x right, y down) in the
 /// world, and clip range. Geometry outside [near_m, far_m] along the optical axis is not drawn.
 struct CameraView {

@@ -53,10 +53,7 @@ void SceneRenderer::Render(const CameraView& view, RenderOutput* out) {
     const VisualInstance& v = visuals[i];
     const Eigen::Isometry3d T_world_body =
         v.body ? internal::ToEigen(v.body->getWorldTransform()) : Eigen::Isometry3d::Identity();
-    items_[i].mesh = mesh_ids_.at(v.id);
-    items_[i].T_world_mesh = T_world_body * v.T_body_shape;
-    items_[i].color = v.shape.color;
-    items_[i].texture = v.shape.texture;
+    items_[i] = ShapeItem(mesh_ids_.at(v.id), v.shape, T_world_body * v.T_body_shape);
   }
   renderer_.Render(items_, view, out);
 }
