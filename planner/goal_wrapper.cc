@@ -68,6 +68,8 @@ void GoalWrapperConfig::Validate() const {
   positive("lookahead_step_m", lookahead_step_m);
   positive("lookahead_step_rad", lookahead_step_rad);
   positive("stall_tolerance_m", stall_tolerance_m);
+  non_negative("detour_slow_distance_m", detour_slow_distance_m);
+  positive("detour_deceleration_mps2", detour_deceleration_mps2);
   positive("replan_position_tolerance_m", replan_position_tolerance_m);
   positive("replan_rotation_tolerance_rad", replan_rotation_tolerance_rad);
   positive("retry_period_s", retry_period_s);
@@ -300,7 +302,8 @@ bool GoalWrapper::RetargetPlan(const Eigen::Isometry3d& T_base_goal, TargetConta
   return true;
 }
 
-WrapperStatus GoalWrapper::FollowPlan(double dt_s, double speed_cap_mps, TargetContact contact) {
+WrapperStatus GoalWrapper::FollowPlan(double dt_s, double speed_cap_mps, double detour_cap_mps,
+                                      TargetContact contact) {
   if (!plan_started_) {
     // brake first; then start the plan from where the arm stopped
     if (!Brake(dt_s, contact)) {
@@ -338,7 +341,15 @@ WrapperStatus GoalWrapper::FollowPlan(double dt_s, double speed_cap_mps, TargetC
   Eigen::Isometry3d T;
   const Jacobian J = kinematics_.CalcJacobian(q_cmd_, &T);
   const Eigen::Matrix<double, 6, 1> tool_rate = J * u;  // tool twist per unit path speed
-  if (tool_rate.head<3>().norm() > 1e-9) sdot_max = std::min(sdot_max, speed_cap_mps / tool_rate.head<3>().norm());
+  double cap_mps = speed_cap_mps;
+  if (detour_cap_mps > speed_cap_mps) {
+    const double beyond = (T.translation() - T_base_plan_goal_.translation()).norm() - config_.detour_slow_distance_m;
+    if (beyond > 0.0) {
+      cap_mps = std::min(detour_cap_mps, std::sqrt(speed_cap_mps * speed_cap_mps +
+                                                   2.0 * config_.detour_deceleration_mps2 * beyond));
+    }
+  }
+  if (tool_rate.head<3>().norm() > 1e-9) sdot_max = std::min(sdot_max, cap_mps / tool_rate.head<3>().norm());
   if (tool_rate.tail<3>().norm() > 1e-9) {
     sdot_max = std::min(sdot_max, config_.max_angular_speed_radps / tool_rate.tail<3>().norm());
   }
@@ -385,6 +396,10 @@ TickResult GoalWrapper::Tick(const Eigen::Isometry3d& T_base_goal, const core::J
     throw std::invalid_argument("GoalWrapper::Tick: options.max_speed_mps must be >= 0, got " +
                                 std::to_string(options.max_speed_mps));
   }
+  if (!(options.detour_speed_mps >= 0.0)) {
+    throw std::invalid_argument("GoalWrapper::Tick: options.detour_speed_mps must be >= 0, got " +
+                                std::to_string(options.detour_speed_mps));
+  }
   time_s_ += dt_s;
   if (!started_ || (measured.q - q_cmd_).cwiseAbs().maxCoeff() > config_.resync_tolerance_rad) {
     q_cmd_ = measured.q.cwiseMax(kinematics_.limits().lower).cwiseMin(kinematics_.limits().upper);
@@ -394,6 +409,7 @@ TickResult GoalWrapper::Tick(const Eigen::Isometry3d& T_base_goal, const core::J
   }
   const TargetContact contact = options.contact;
   const double speed_cap = std::min(options.max_speed_mps, config_.max_speed_mps);
+  const double detour_cap = std::min(std::max(options.detour_speed_mps, speed_cap), config_.max_speed_mps);
   TickResult result;
   const double margin = world_.config().margin_m;
   result.clearance_m = world_.Clearance(q_cmd_, contact, margin + config_.slowdown_distance_m);
@@ -428,7 +444,7 @@ TickResult GoalWrapper::Tick(const Eigen::Isometry3d& T_base_goal, const core::J
     const bool goal_moved = moved.head<3>().norm() > config_.replan_position_tolerance_m ||
                             moved.tail<3>().norm() > config_.replan_rotation_tolerance_rad;
     if (!goal_moved || RetargetPlan(T_base_goal, contact)) {
-      return finish(FollowPlan(dt_s, speed_cap, contact));
+      return finish(FollowPlan(dt_s, speed_cap, detour_cap, contact));
     }
     ClearPlan();
   }
@@ -467,7 +483,7 @@ TickResult GoalWrapper::Tick(const Eigen::Isometry3d& T_base_goal, const core::J
   segment_ = 0;
   s_rad_ = 0.0;
   sdot_radps_ = 0.0;
-  const WrapperStatus status = FollowPlan(dt_s, speed_cap, contact);
+  const WrapperStatus status = FollowPlan(dt_s, speed_cap, detour_cap, contact);
   return finish(status == WrapperStatus::kFollowingPlan ? WrapperStatus::kPlanning : status);
 }
 

@@ -81,6 +81,11 @@ struct GoalWrapperConfig {
   /// The rollout is blocked when it ends farther than this from the straight line (a joint
   /// limit or a singularity holds it back), m, > 0.
   double stall_tolerance_m = 0.005;
+  /// A detour (TickOptions::detour_speed_mps) keeps the tick's speed limit within this of the
+  /// goal, m, >= 0, and its speed limit farther out is sqrt(v² + 2·a·(d − this)) for the tick's
+  /// limit v, this deceleration a, m/s², > 0, and the tool's distance d from the goal.
+  double detour_slow_distance_m = 0.05;
+  double detour_deceleration_mps2 = 0.5;
   /// A plan is dropped when the goal moves farther than this from the goal it was made for.
   double replan_position_tolerance_m = 0.03;
   double replan_rotation_tolerance_rad = 0.2;
@@ -97,6 +102,11 @@ struct GoalWrapperConfig {
 struct TickOptions {
   /// Tool speed limit, m/s (GraspCommand::max_speed_mps); +inf: the configured cap.
   double max_speed_mps = std::numeric_limits<double>::infinity();
+  /// While following a plan (a detour), the limit away from the goal, m/s: the tool keeps
+  /// max_speed_mps within GoalWrapperConfig::detour_slow_distance_m of the goal and may go
+  /// faster farther out, up to this (within the configured cap), slowing towards the goal at
+  /// detour_deceleration_mps2; 0 (or less than max_speed_mps): max_speed_mps all the way.
+  double detour_speed_mps = 0.0;
   bool hold = false;  ///< brake to a stop and stay (GraspCommand::hold)
   TargetContact contact = TargetContact::kForbidden;
 };
@@ -155,7 +165,8 @@ class GoalWrapper final {
   bool ServoStep(const Eigen::Isometry3d& T_base_goal, double dt_s, double speed_cap_mps, double speed_scale,
                  TargetContact contact, Eigen::VectorXd* q_next, Eigen::VectorXd* qd_next) const;
   // one tick along the plan; returns the status
-  WrapperStatus FollowPlan(double dt_s, double speed_cap_mps, TargetContact contact);
+  // (`speed_cap_mps` near the plan's goal, up to `detour_cap_mps` away from it)
+  WrapperStatus FollowPlan(double dt_s, double speed_cap_mps, double detour_cap_mps, TargetContact contact);
   void ClearPlan();
   // follows a goal that moved beyond the tolerance by changing the plan's end; false when that
   // is not free (the plan must be redone)

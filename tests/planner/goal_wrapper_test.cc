@@ -129,6 +129,58 @@ TEST_F(GoalWrapperTest, PlansAroundAWallToAGoalBehindIt) {
   EXPECT_LE(episode.max_acceleration_ratio(), 1.25);
 }
 
+TEST_F(GoalWrapperTest, ADetourMayGoFasterAwayFromTheGoal) {
+  CollisionWorld world(kinematics_);
+  world.AddStaticBox(test::DefaultTable());
+  world.AddStaticBox(AxisBox({0.5, 0.0, 0.175}, {0.04, 0.6, 0.35}));
+  GoalWrapperConfig config;  // 5 cm/s within 5 cm of the goal
+  config.replanner.max_time_s = 0.2;
+  Eigen::Isometry3d front = ReadyTcp();
+  front.translation() = Eigen::Vector3d(0.35, 0.0, 0.25);
+  Eigen::Isometry3d behind = front;
+  behind.translation() = Eigen::Vector3d(0.65, 0.05, 0.22);
+  // ticks to reach the goal behind the wall at 5 cm/s, with and without a 25 cm/s detour; the
+  // fastest tool speed while following the plan near the goal (within 5 cm) and farther out
+  struct Run {
+    int ticks = -1;
+    double near_mps = 0.0, far_mps = 0.0;
+  };
+  const auto run = [&](double detour_speed_mps) {
+    GoalWrapper wrapper(world, config);
+    Episode episode(&wrapper, kinematics_, PandaReady());
+    for (int i = 0; i < 200; ++i) episode.Tick(front);
+    TickOptions options;
+    options.max_speed_mps = 0.05;
+    options.detour_speed_mps = detour_speed_mps;
+    Run r;
+    Eigen::Vector3d p = kinematics_.ForwardKinematics(episode.q()).translation();
+    for (int i = 0; i < 6000; ++i) {
+      const WrapperStatus status = episode.Tick(behind, options).status;
+      EXPECT_TRUE(world.IsValid(episode.q())) << "tick " << i;
+      const Eigen::Vector3d p_next = kinematics_.ForwardKinematics(episode.q()).translation();
+      const double speed = (p_next - p).norm() / kDt;
+      if (status == WrapperStatus::kFollowingPlan) {
+        double& max = (p - behind.translation()).norm() <= config.detour_slow_distance_m ? r.near_mps : r.far_mps;
+        max = std::max(max, speed);
+      }
+      p = p_next;
+      if ((p - behind.translation()).norm() < 1e-3) {
+        r.ticks = i;
+        break;
+      }
+    }
+    return r;
+  };
+  const Run slow = run(0.0), fast = run(0.25);
+  ASSERT_GT(slow.ticks, 0);
+  ASSERT_GT(fast.ticks, 0);
+  EXPECT_LE(slow.far_mps, 0.05 * 1.02);
+  EXPECT_GT(fast.far_mps, 0.15) << "away from the goal at up to 25 cm/s";
+  EXPECT_LE(fast.far_mps, 0.25 * 1.02);
+  EXPECT_LE(fast.near_mps, 0.05 * 1.05) << "the last 5 cm into the goal at 5 cm/s";
+  EXPECT_LT(fast.ticks, 0.6 * slow.ticks);
+}
+
 TEST_F(GoalWrapperTest, StopsForAHumanArmThatStepsIntoTheWay) {
   CollisionWorld world(kinematics_);
   GoalWrapper wrapper(world);
@@ -260,15 +312,20 @@ TEST_F(GoalWrapperTest, RejectsBadInputNamingIt) {
   TickOptions nan_speed;
   nan_speed.max_speed_mps = std::nan("");
   EXPECT_THROW(wrapper.Tick(ReadyTcp(), StateAt(PandaReady()), kDt, nan_speed), std::invalid_argument);
+  TickOptions bad_detour;
+  bad_detour.detour_speed_mps = -0.1;
+  EXPECT_THROW(wrapper.Tick(ReadyTcp(), StateAt(PandaReady()), kDt, bad_detour), std::invalid_argument);
   GoalWrapperConfig bad;
   bad.velocity_scale = 1.5;
   bad.lookahead_m = -1.0;
+  bad.detour_deceleration_mps2 = 0.0;
   try {
     GoalWrapper w(world, bad);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("velocity_scale 1.5"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("lookahead_m -1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("detour_deceleration_mps2 0"), std::string::npos) << e.what();
   }
 }
 
