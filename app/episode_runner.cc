@@ -532,17 +532,17 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     const bool unreachable = machine.phase() == GraspPhase::kPreGrasp && pregrasp_unreachable_since &&
                              t - std::max(*pregrasp_unreachable_since, last_look_s) >= wait_s;
     if (!lost && !unreachable) return;
+    const char* why = lost ? "nothing tracked" : "the pre-grasp unreachable";
     const SeedProposalResult again = propose(static_cast<int>(reproposals.size()) + 1);
     nlohmann::json look = ProposalJson(again);
     look["reason"] = lost ? "nothing_tracked" : "pregrasp_unreachable";
     reproposals.push_back(std::move(look));
     last_look_s = t;
     if (!again.proposal.found) {
-      spdlog::info("t = {:.3f} s: nothing tracked; the new proposal found no grasp either", t);
+      spdlog::info("t = {:.3f} s: {}; the new proposal found no grasp either", t, why);
       return;
     }
-    spdlog::info("t = {:.3f} s: {} for {:.1f} s: restarting from a new proposal", t,
-                 lost ? "nothing tracked" : "the pre-grasp unreachable", wait_s);
+    spdlog::info("t = {:.3f} s: {} for {:.1f} s: restarting from a new proposal", t, why, wait_s);
     machine.StartFromSeed(t, again.T_base_seed);
     tracker.Reset();
     predictor.Reset();
@@ -693,7 +693,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         T_base_goal = tcp();
       } else {
         tick.max_speed_mps = max_speed_mps;
-        tick.detour_speed_mps = grasp.config.servo_speed_mps;  // a plan's waypoints before its last segment
+        tick.detour_speed_mps = grasp.config.servo_speed_mps;  // a detour, farther than 5 cm from its goal
         T_base_goal.translation() += advance_goal_shift(t);
       }
       tick.contact = started && TargetMayTouch(machine.phase(), g.is_grasped) ? planner::TargetContact::kBetweenFingers

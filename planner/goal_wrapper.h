@@ -13,7 +13,8 @@
 /// and plans around with the Replanner from where it will stop, then follows the plan
 /// (trapezoidal speed on each straight joint-space segment, stopping at the corners, so every
 /// commanded configuration lies on the checked path; the tool speed capped, not slowed by the
-/// clearance, since the path was checked with margin). When the goal moves by more than a
+/// clearance, since the path was checked with margin; away from the goal the cap may rise to
+/// TickOptions::detour_speed_mps). When the goal moves by more than a
 /// tolerance, the plan's end is moved to an IK solution of the new goal if a straight motion to
 /// it is free; otherwise the plan is dropped (brake, then servo or replan). When the command
 /// itself lies within a margin (an obstacle moved into it: every motion from there would fail
