@@ -693,7 +693,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         T_base_goal = tcp();
       } else {
         tick.max_speed_mps = max_speed_mps;
-        tick.detour_speed_mps = grasp.config.servo_speed_mps;  // a detour, farther than 5 cm from its goal
+        tick.detour_speed_mps = grasp.config.servo_speed_mps;  // a detour's way, away from its goal
         T_base_goal.translation() += advance_goal_shift(t);
       }
       tick.contact = started && TargetMayTouch(machine.phase(), g.is_grasped) ? planner::TargetContact::kBetweenFingers

@@ -56,10 +56,9 @@ void GraspPredictor::Update(const Eigen::Isometry3d& T_base_grasp, double timest
   }
   const Eigen::Vector3d z = T_base_grasp.translation();
   if (config_.kind == GraspPredictorConfig::Kind::kMotionField) {
-    UpdateMeasuredVelocity(z, timestamp_s, measured_velocity_mps);
-    return;
-  }
-  if (!last_time_s_ || config_.kind == GraspPredictorConfig::Kind::kNone) {
+    FilterMeasuredVelocity(timestamp_s, measured_velocity_mps);
+    p_ = z;
+  } else if (!last_time_s_ || config_.kind == GraspPredictorConfig::Kind::kNone) {
     p_ = z;
     v_.setZero();
     const double r = config_.measurement_sigma_m * config_.measurement_sigma_m;
@@ -91,14 +90,14 @@ void GraspPredictor::Update(const Eigen::Isometry3d& T_base_grasp, double timest
         P_vv_[i] = vv - k_v * pv;
       }
     }
-    const double speed = v_.norm();
-    if (speed > config_.max_speed_mps) v_ *= config_.max_speed_mps / speed;
   }
+  const double speed = v_.norm();
+  if (speed > config_.max_speed_mps) v_ *= config_.max_speed_mps / speed;
   last_time_s_ = timestamp_s;
   ++num_updates_;
 }
 
-void GraspPredictor::UpdateMeasuredVelocity(const Eigen::Vector3d& position, double timestamp_s,
+void GraspPredictor::FilterMeasuredVelocity(double timestamp_s,
                                             const std::optional<Eigen::Vector3d>& measured_velocity_mps) {
   // first-order low-pass of the measured velocity; without a measurement it decays to zero
   const double keep = last_time_s_ ? std::exp(-(timestamp_s - *last_time_s_) / config_.velocity_smoothing_s) : 0.0;
@@ -108,11 +107,6 @@ void GraspPredictor::UpdateMeasuredVelocity(const Eigen::Vector3d& position, dou
   } else {
     v_ *= keep;
   }
-  const double speed = v_.norm();
-  if (speed > config_.max_speed_mps) v_ *= config_.max_speed_mps / speed;
-  p_ = position;
-  last_time_s_ = timestamp_s;
-  ++num_updates_;
 }
 
 Eigen::Vector3d GraspPredictor::Velocity(double time_s) const {

@@ -65,8 +65,8 @@ class GraspPredictor final {
   const GraspPredictorConfig& config() const { return config_; }
 
  private:
-  void UpdateMeasuredVelocity(const Eigen::Vector3d& position, double timestamp_s,
-                              const std::optional<Eigen::Vector3d>& measured_velocity_mps);
+  // kMotionField: v_ <- the low-pass filter of the measured velocity (Update caps its speed)
+  void FilterMeasuredVelocity(double timestamp_s, const std::optional<Eigen::Vector3d>& measured_velocity_mps);
 
   GraspPredictorConfig config_;
   std::optional<double> last_time_s_;

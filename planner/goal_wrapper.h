@@ -19,8 +19,10 @@
 /// it is free; otherwise the plan is dropped (brake, then servo or replan). When the command
 /// itself lies within a margin (an obstacle moved into it: every motion from there would fail
 /// the checks), the wrapper escapes: the servo step towards the goal if it widens the
-/// clearance, else the servo step along whichever base axis or the tool's −z widens it most. Every command is checked (CollisionWorld::IsMotionValid from the last command)
-/// before it is returned; one that fails brakes, or, if braking itself fails, holds the last
+/// clearance, else the servo step along whichever base axis or the tool's −z widens it most,
+/// else, when touching, the step that takes the touching tool capsule away from what it
+/// touches (ClearanceReport::away_base). Every command is checked
+/// (CollisionWorld::IsMotionValid from the last command) before it is returned; one that fails brakes, or, if braking itself fails, holds the last
 /// command: it stops rather than collides.
 ///
 /// The wrapper integrates its own commands (position-controlled robots track them closely);
