@@ -469,6 +469,7 @@ void HumanHand::SetPose(const Isometry3d& T_world_hand) {
   T_world_hand_ = T_world_hand;
   Place(/*teleport=*/false);
   UpdateGripRest();
+  CollideWithReleased(/*all=*/false);
 }
 
 void HumanHand::SetPose(const Isometry3d& T_world_hand, const FingerPosture& posture) {
@@ -481,6 +482,7 @@ void HumanHand::Teleport(const Isometry3d& T_world_hand) {
   T_world_hand_ = T_world_hand;
   Place(/*teleport=*/true);
   UpdateGripRest();
+  CollideWithReleased(/*all=*/false);
 }
 
 void HumanHand::Place(bool teleport) {
@@ -545,6 +547,10 @@ void HumanHand::Grasp(twin::SimObject& object, const Grip& grip) {
         throw std::invalid_argument("HumanHand::Grasp: the grip's posture is not finite");
     }
   }
+  if (released_ == &object) {  // taken back before every body came apart from it
+    ignoring_released_.clear();
+    released_ = nullptr;
+  }
   posture_ = grip.posture;
   Place(/*teleport=*/true);
   object.SetPose(T_world_hand_ * grip.T_hand_object);
@@ -594,8 +600,24 @@ void HumanHand::Release() {
   world_.bullet().removeConstraint(grip_constraint_.get());
   grip_constraint_.reset();
   grip_spring_ = nullptr;
-  SetIgnoreHeld(false);
+  CollideWithReleased(/*all=*/true);  // a body from an earlier release
+  released_ = held_;
+  for (auto& body : bodies_) ignoring_released_.push_back(body->rigid.get());
   held_ = nullptr;
+  CollideWithReleased(/*all=*/false);
+}
+
+void HumanHand::CollideWithReleased(bool all) {
+  if (!released_) return;
+  // an overlap shallower than this is a resting contact, which the solver handles gently
+  constexpr double kOverlapM = 5e-4;
+  const btRigidBody* object = released_->body();
+  std::erase_if(ignoring_released_, [&](btRigidBody* body) {
+    if (!all && world_.Penetration(body, object) > kOverlapM) return false;
+    body->setIgnoreCollisionCheck(object, false);
+    return true;
+  });
+  if (ignoring_released_.empty()) released_ = nullptr;
 }
 
 std::vector<WorldCapsule> HumanHand::CapsulesInWorld() const {

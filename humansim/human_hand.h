@@ -155,10 +155,16 @@ class HumanHand final {
   /// std::logic_error when the hand holds something already, std::invalid_argument on a
   /// non-finite grip.
   void Grasp(twin::SimObject& object, const Grip& grip);
-  /// Lets go: removes the constraint and lets the object collide with the hand again.
-  /// Does nothing when the hand holds nothing.
+  /// Lets go: removes the constraint and lets the object collide with the hand again: at
+  /// once with every body of the hand clear of it, and with each body that overlaps it (a
+  /// grip's posture only approximates the object's surface) once that body has come apart
+  /// from it (checked at every SetPose or Teleport), so that the solver does not throw the
+  /// object out of the opening hand to resolve an overlap the grip made. The object must
+  /// outlive that. Does nothing when the hand holds nothing.
   void Release();
   bool is_holding() const { return held_ != nullptr; }
+  /// Bodies of the hand that still ignore the object last released (see Release).
+  int num_bodies_ignoring_released() const { return static_cast<int>(ignoring_released_.size()); }
   /// The held object, or nullptr.
   twin::SimObject* held_object() const { return held_; }
 
@@ -187,6 +193,8 @@ class HumanHand final {
   // (hand pose, posture) -> body poses; `teleport` also zeroes the bodies' velocities
   void Place(bool teleport);
   void SetIgnoreHeld(bool ignore);
+  // re-enables collisions with the released object for the bodies apart from it (all: `all`)
+  void CollideWithReleased(bool all);
   // the compliant grip's rest point, shifted so that the held object's weight does not sag it
   // (the person carries the weight; the spring is what yields to the robot)
   void UpdateGripRest();
@@ -204,6 +212,8 @@ class HumanHand final {
   std::vector<std::unique_ptr<Body>> bodies_;  // palm, 15 digit segments, forearm, upper arm
   std::vector<const btCollisionObject*> collision_objects_;
   twin::SimObject* held_ = nullptr;
+  twin::SimObject* released_ = nullptr;      // the object let go of while bodies still ignore it
+  std::vector<btRigidBody*> ignoring_released_;  // those bodies
   Eigen::Isometry3d T_hand_object_ = Eigen::Isometry3d::Identity();  // of the held object
   std::unique_ptr<btTypedConstraint> grip_constraint_;
   btGeneric6DofSpring2Constraint* grip_spring_ = nullptr;  // grip_constraint_ when compliant

@@ -54,21 +54,11 @@ PhysicsConfig LabelPhysics(const GraspLabelerConfig& c) {
 }
 
 /// The deepest penetration (positive, m) of any of `colliders` into `object`; 0 if none.
-double DeepestPenetration(btCollisionWorld& world, const std::vector<const btCollisionObject*>& colliders,
-                          btCollisionObject* object) {
-  struct Deepest : btCollisionWorld::ContactResultCallback {
-    double depth = 0.0;
-    btScalar addSingleResult(btManifoldPoint& cp, const btCollisionObjectWrapper*, int, int,
-                             const btCollisionObjectWrapper*, int, int) override {
-      depth = std::max(depth, -static_cast<double>(cp.getDistance()));
-      return 0;
-    }
-  };
-  Deepest deepest;
-  for (const btCollisionObject* c : colliders) {
-    world.contactPairTest(const_cast<btCollisionObject*>(c), object, deepest);
-  }
-  return deepest.depth;
+double DeepestPenetration(const SimWorld& world, const std::vector<const btCollisionObject*>& colliders,
+                          const btCollisionObject* object) {
+  double depth = 0.0;
+  for (const btCollisionObject* c : colliders) depth = std::max(depth, world.Penetration(c, object));
+  return depth;
 }
 
 /// How far (m) finger `collider` can move along `direction` (unit, world) before it touches an
@@ -215,7 +205,7 @@ GraspLabel GraspLabeler::Label(const Eigen::Isometry3d& T_object_grasp) const {
   btMultiBodyDynamicsWorld& bullet = world.bullet();
 
   // (placed) -> rejected when the open hand is in the object
-  if (DeepestPenetration(bullet, hand.colliders(), object.body()) > config_.collision_tolerance_m) {
+  if (DeepestPenetration(world, hand.colliders(), object.body()) > config_.collision_tolerance_m) {
     label.outcome = GraspOutcome::kCollision;
     return label;
   }
@@ -290,7 +280,7 @@ double HandCollisionChecker::Penetration(const Eigen::Isometry3d& T_object_grasp
     throw std::invalid_argument("HandCollisionChecker::Penetration: non-finite grasp pose");
   }
   object_->SetPose(T_world_tcp_ * T_object_grasp.inverse());
-  return DeepestPenetration(world_->bullet(), hand_->colliders(), object_->body());
+  return DeepestPenetration(*world_, hand_->colliders(), object_->body());
 }
 
 std::vector<GraspLabel> GraspLabeler::LabelAll(std::span<const Eigen::Isometry3d> T_object_grasps, int jobs) const {

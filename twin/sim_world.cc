@@ -405,6 +405,21 @@ void SimWorld::Contacts(const btCollisionObject* a, const btCollisionObject* b, 
                  });
 }
 
+double SimWorld::Penetration(const btCollisionObject* a, const btCollisionObject* b) const {
+  struct Deepest : btCollisionWorld::ContactResultCallback {
+    double depth = 0.0;
+    btScalar addSingleResult(btManifoldPoint& p, const btCollisionObjectWrapper*, int, int,
+                             const btCollisionObjectWrapper*, int, int) override {
+      depth = std::max(depth, -static_cast<double>(p.getDistance()));
+      return 0;
+    }
+  };
+  Deepest deepest;
+  // contactPairTest only reads the objects; Bullet's signature is not const-correct
+  dynamics_world_->contactPairTest(const_cast<btCollisionObject*>(a), const_cast<btCollisionObject*>(b), deepest);
+  return deepest.depth;
+}
+
 bool SimWorld::Touching(const btCollisionObject* a, const btCollisionObject* b, double max_distance_m) const {
   bool touching = false;
   ForEachContact(bullet_parts_->dispatcher, a, b, max_distance_m,

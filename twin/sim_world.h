@@ -150,6 +150,10 @@ class SimWorld final {
   /// Whether `a` and `b` (b == nullptr: any body) have a contact point within `max_distance_m`.
   bool Touching(const btCollisionObject* a, const btCollisionObject* b = nullptr,
                 double max_distance_m = 0.001) const;
+  /// How deep `a` and `b` overlap at their current poses, m (> 0), or 0 when they are apart:
+  /// computed from their shapes now (Bullet's contactPairTest), not from the last step's
+  /// contacts, so it also sees pairs that ignore each other or a filter keeps apart.
+  double Penetration(const btCollisionObject* a, const btCollisionObject* b) const;
 
  private:
   PhysicsConfig config_;

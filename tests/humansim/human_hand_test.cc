@@ -290,6 +290,48 @@ TEST(HumanHandTest, ALetGoObjectRestsOnThePalmAgainAndFallsWhenItLeaves) {
   EXPECT_LT(bowl.T_world_object().translation().z(), z_rest - 0.15);
 }
 
+TEST(HumanHandTest, ABodyThatOverlapsTheLetGoObjectIgnoresItUntilTheyComeApart) {
+  twin::PhysicsConfig physics;
+  physics.gravity_mps2 = Vector3d::Zero();
+  twin::SimWorld world(physics);
+  twin::SimObject& box = world.AddObject("box", twin::MakeCatalogObject("small_box"), Isometry3d::Identity());
+  const HumanHandConfig config = Hand(Handedness::kRight);
+  Grip grip = ComputeGrip(config, box.model(), kStandingOnFingers);
+  // the grip 1 cm into the palm (along the palm normal, hand z): the palm overlaps the box
+  grip.T_hand_object.translation().z() -= 0.01;
+  const Isometry3d T_hand = Pose(kPalmFacingMinusX, Vector3d(0.6, 0.0, 0.3));
+  HumanHand hand(world, config, T_hand);
+  hand.Grasp(box, grip);
+  world.StepFor(0.1);
+  ASSERT_GT(world.Penetration(hand.palm_collider(), box.body()), 0.005);
+
+  hand.Release();
+  EXPECT_GT(hand.num_bodies_ignoring_released(), 0);
+  EXPECT_LT(hand.num_bodies_ignoring_released(), static_cast<int>(hand.collision_objects().size()));
+  for (int i = 0; i < 100; ++i) {
+    hand.SetPose(T_hand);
+    world.Step();
+  }
+  // not thrown out of the palm: Bullet pushes overlapping bodies apart at metres per second
+  EXPECT_LT(box.v_world_object().norm(), 0.01);
+
+  // the hand backs away along its palm normal (hand -z) at 0.5 m/s: once apart they collide again
+  Isometry3d T = T_hand;
+  for (int i = 0; i < 100; ++i) {
+    T.translation() -= 0.0005 * T.linear().col(2);
+    hand.SetPose(T);
+    world.Step();
+  }
+  EXPECT_EQ(hand.num_bodies_ignoring_released(), 0);
+  const Vector3d p_before = box.T_world_object().translation();
+  for (int i = 0; i < 100; ++i) {  // and comes back 5 cm: it pushes the box now
+    T.translation() += 0.0005 * T.linear().col(2);
+    hand.SetPose(T);
+    world.Step();
+  }
+  EXPECT_GT((box.T_world_object().translation() - p_before).norm(), 0.005);
+}
+
 // Pushes the held object with `force_n` (world frame) for `push_s`, then lets it go for
 // `settle_s`; returns its largest displacement from the grip during the push and its offset at
 // the end.
