@@ -532,8 +532,8 @@ void HumanHand::Place(bool teleport) {
   if (teleport && held_) held_->SetPose(T_world_hand_ * T_hand_object_);
 }
 
-void HumanHand::SetIgnoreHeld(bool ignore) {
-  for (auto& body : bodies_) body->rigid->setIgnoreCollisionCheck(held_->body(), ignore);
+void HumanHand::IgnoreHeld() {
+  for (auto& body : bodies_) body->rigid->setIgnoreCollisionCheck(held_->body(), true);
 }
 
 void HumanHand::Grasp(twin::SimObject& object, const Grip& grip) {
@@ -580,7 +580,7 @@ void HumanHand::Grasp(twin::SimObject& object, const Grip& grip) {
   world_.bullet().addConstraint(grip_constraint_.get(), /*disableCollisionsBetweenLinkedBodies=*/false);
   held_ = &object;
   T_hand_object_ = grip.T_hand_object;
-  SetIgnoreHeld(true);
+  IgnoreHeld();
   UpdateGripRest();
 }
 

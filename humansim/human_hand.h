@@ -192,7 +192,7 @@ class HumanHand final {
   void CheckPose(const Eigen::Isometry3d& T_world_hand) const;
   // (hand pose, posture) -> body poses; `teleport` also zeroes the bodies' velocities
   void Place(bool teleport);
-  void SetIgnoreHeld(bool ignore);
+  void IgnoreHeld();  // the held object and the hand's bodies stop colliding
   // re-enables collisions with the released object for the bodies apart from it (all: `all`)
   void CollideWithReleased(bool all);
   // the compliant grip's rest point, shifted so that the held object's weight does not sag it

@@ -50,6 +50,31 @@ TEST(SimWorldTest, AnObjectDroppedFallsOntoTheTable) {
   EXPECT_FALSE(world.Contacts(o.body(), world.table()).empty());
 }
 
+TEST(SimWorldTest, PenetrationIsMeasuredFromTheShapesWhateverIgnoresThePair) {
+  PhysicsConfig physics;
+  physics.gravity_mps2 = Eigen::Vector3d::Zero();
+  SimWorld world(physics);
+  // a 10 cm static cube at the origin, a 5 cm cube whose centre moves along x
+  const btCollisionObject* wall = world.AddStaticBox(Eigen::Vector3d::Constant(0.1), Eigen::Isometry3d::Identity(),
+                                                     0.5, Rgba{});
+  ObjectModel cube;
+  cube.collision = {Shape::Box(Eigen::Vector3d::Constant(0.025), Eigen::Isometry3d::Identity())};
+  cube.mass_kg = 0.1;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation().x() = 0.065;  // 1 cm into the wall (faces at 0.05 and 0.04)
+  SimObject& o = world.AddObject("cube", cube, T);
+  EXPECT_NEAR(world.Penetration(o.body(), wall), 0.01, 1e-3);
+  EXPECT_NEAR(world.Penetration(wall, o.body()), 0.01, 1e-3);
+  // no step has run, and a pair told to ignore each other has no contacts: measured all the same
+  o.body()->setIgnoreCollisionCheck(wall, true);
+  world.StepFor(0.01);
+  EXPECT_TRUE(world.Contacts(o.body(), wall).empty());
+  EXPECT_NEAR(world.Penetration(o.body(), wall), 0.01, 1e-3);
+  T.translation().x() = 0.08;  // 5 mm apart
+  o.SetPose(T);
+  EXPECT_EQ(world.Penetration(o.body(), wall), 0.0);
+}
+
 TEST(SimWorldTest, ObjectCentreOfMassIsFromItsParts) {
   SimWorld world({});
   ObjectModel two;
