@@ -14,16 +14,16 @@
 /// (trapezoidal speed on each straight joint-space segment, stopping at the corners, so every
 /// commanded configuration lies on the checked path; the tool speed capped, not slowed by the
 /// clearance, since the path was checked with margin; away from the goal the cap may rise to
-/// TickOptions::detour_speed_mps). When the goal moves by more than a
-/// tolerance, the plan's end is moved to an IK solution of the new goal if a straight motion to
-/// it is free; otherwise the plan is dropped (brake, then servo or replan). When the command
-/// itself lies within a margin (an obstacle moved into it: every motion from there would fail
-/// the checks), the wrapper escapes: the servo step towards the goal if it widens the
-/// clearance, else the servo step along whichever base axis or the tool's −z widens it most,
-/// else, when touching, the step that takes the touching tool capsule away from what it
-/// touches (ClearanceReport::away_base). Every command is checked
-/// (CollisionWorld::IsMotionValid from the last command) before it is returned; one that fails brakes, or, if braking itself fails, holds the last
-/// command: it stops rather than collides.
+/// TickOptions::detour_speed_mps). When the goal moves by more than a tolerance, the plan's
+/// end is moved to an IK solution of the new goal if a straight motion to it is free;
+/// otherwise the plan is dropped (brake, then servo or replan). When the command itself lies
+/// within a margin (an obstacle moved into it: every motion from there would fail the checks),
+/// the wrapper escapes: the servo step towards the goal if it widens the clearance, else the
+/// servo step along whichever base axis or the tool's −z widens it most, else, when touching,
+/// the step that takes the touching tool capsule away from what it touches
+/// (ClearanceReport::away_base). Every command is checked (CollisionWorld::IsMotionValid from
+/// the last command) before it is returned; one that fails brakes, or, if braking itself
+/// fails, holds the last command: it stops rather than collides.
 ///
 /// The wrapper integrates its own commands (position-controlled robots track them closely);
 /// a measured state farther than resync_tolerance_rad from the last command restarts it from
