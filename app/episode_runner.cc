@@ -406,10 +406,12 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   PlannerScene planner_scene_near(scenario, scene, &collision_near, false);
   HumanContactCounter contacts(world, robot, scene.human());
   GripperSelfFilter self_filter;
-  // candidates whose gripper would pass through the hand holding the object, or reach into one
-  // of the target's neighbours (the near world leaves the target out), lose
+  // candidates whose gripper would pass through the hand holding the object, reach into one of
+  // the target's neighbours (the near world leaves the target out) or into the table or the
+  // turntable's disc, lose
   core::VfasTracker::CandidatePenalty penalty =
-      ObjectClearancePenalty(collision_near, scenario.tracker.object_penalty, grasp.config.pregrasp_offset_m);
+      SumOfPenalties(ObjectClearancePenalty(collision_near, scenario.tracker.object_penalty, grasp.config.pregrasp_offset_m),
+                     SceneClearancePenalty(collision_near, scenario.tracker.scene_penalty, grasp.config.pregrasp_offset_m));
   if (scene.human()) {
     penalty = SumOfPenalties(
         HumanClearancePenalty(collision, scenario.tracker.human_penalty, grasp.config.pregrasp_offset_m),

@@ -114,6 +114,13 @@ core::VfasTracker::CandidatePenalty ObjectClearancePenalty(const planner::Collis
       [&world](const Eigen::Isometry3d& T, double needed_m) { return world.ToolClearanceToObjects(T, needed_m); });
 }
 
+core::VfasTracker::CandidatePenalty SceneClearancePenalty(const planner::CollisionWorld& world,
+                                                          const ClearancePenaltySpec& spec, double pregrasp_offset_m) {
+  return ClearancePenalty(
+      spec, pregrasp_offset_m,
+      [&world](const Eigen::Isometry3d& T, double needed_m) { return world.ToolClearanceToStatic(T, needed_m); });
+}
+
 core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,
                                                    core::VfasTracker::CandidatePenalty b) {
   return [a = std::move(a), b = std::move(b)](const Eigen::Isometry3d& T) { return a(T) + b(T); };

@@ -83,7 +83,12 @@ core::VfasTracker::CandidatePenalty HumanClearancePenalty(const planner::Collisi
 /// one, loses to a clear one (the planner found no way to it or stopped the arm short of it).
 core::VfasTracker::CandidatePenalty ObjectClearancePenalty(const planner::CollisionWorld& world,
                                                            const ClearancePenaltySpec& spec, double pregrasp_offset_m);
-/// Both: their sum.
+/// The same against the static boxes of `world` (CollisionWorld::ToolClearanceToStatic: the
+/// table, shelves, a turntable's disc): a low grasp whose fingers would reach into the disc
+/// under a bowl is one the final approach stops short of until it times out.
+core::VfasTracker::CandidatePenalty SceneClearancePenalty(const planner::CollisionWorld& world,
+                                                          const ClearancePenaltySpec& spec, double pregrasp_offset_m);
+/// Two of them: their sum.
 core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,
                                                    core::VfasTracker::CandidatePenalty b);
 

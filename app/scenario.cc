@@ -497,7 +497,8 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
                             "loop_period_s", "max_depth_samples", "motion_radius_m",
                             "filter_min_cutoff_hz", "filter_beta", "human_penalty",
                             "human_grasp_clearance_m", "human_pregrasp_clearance_m", "object_penalty",
-                            "object_grasp_clearance_m", "object_pregrasp_clearance_m"});
+                            "object_grasp_clearance_m", "object_pregrasp_clearance_m", "scene_penalty",
+                            "scene_grasp_clearance_m", "scene_pregrasp_clearance_m"});
   TrackerSpec spec;
   core::VfasTrackerConfig& c = spec.config;
   const auto evaluator = map.Find("evaluator");
@@ -565,6 +566,7 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   };
   read_penalty("human", &spec.human_penalty);
   read_penalty("object", &spec.object_penalty);
+  read_penalty("scene", &spec.scene_penalty);
   if (const auto v = map.Find("num_draws")) c.sampler.nominal_draws = v->AsInt(Interval::Closed(1, 1000));
   if (const auto v = map.Find("translation_range_m")) {
     c.sampler.translation_range_m = v->AsDouble(Interval::Closed(0.0, 0.2));

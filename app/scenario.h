@@ -159,6 +159,8 @@ struct TrackerSpec {
   /// Against the objects other than the target (clutter); the pre-grasp needs the planner's
   /// scene margin, the grasp a little more than the final approach's 5 mm.
   ClearancePenaltySpec object_penalty{1.0, 0.01, 0.02};
+  /// Against the static scene (table, shelves, a turntable's disc), as object_penalty.
+  ClearancePenaltySpec scene_penalty{1.0, 0.01, 0.02};
 };
 
 /// Whether an episode starts as a handover or from a seed proposal.

@@ -670,26 +670,41 @@ std::vector<Capsule> CollisionWorld::RobotCapsulesAt(const Eigen::Ref<const Eige
   return capsules;
 }
 
-double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool, double max_distance_m) const {
+double CollisionWorld::ToolClearanceToBoxes(const Eigen::Isometry3d& T_base_tool, const char* what,
+                                            double max_distance_m, bool static_boxes) const {
+  const std::span<const EnvBox> boxes = static_boxes ? scene_->static_boxes : scene_->object_boxes;
+  const std::span<const EnvCapsule> capsules =
+      static_boxes ? std::span<const EnvCapsule>() : std::span<const EnvCapsule>(scene_->object_capsules);
   return ToolClearance(
-      T_base_tool, "CollisionWorld::ToolClearanceToObjects: T_base_tool", max_distance_m,
-      [this, &T_base_tool](const ToolCapsule& tool, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double best) {
+      T_base_tool, what, max_distance_m,
+      [this, &T_base_tool, boxes, capsules](const ToolCapsule& tool, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                            double best) {
         const double r = tool.capsule.radius_m;
         double d = std::numeric_limits<double>::infinity();
-        for (const EnvCapsule& o : scene_->object_capsules) d = std::min(d, CapsuleDistance(a, b, r, o.a, o.b, o.radius));
+        for (const EnvCapsule& o : capsules) d = std::min(d, CapsuleDistance(a, b, r, o.a, o.b, o.radius));
         const Aabb aabb = CapsuleAabb(a, b, r);
         // the robot part's own FCL capsule, placed with the tool
         const RobotPart& part = scene_->parts[tool.part];
         const Eigen::Isometry3d T_base_capsule = T_base_tool * tool.T_tip_capsule;
         const fcl::DistanceRequestd request;
         fcl::DistanceResultd result;
-        for (const EnvBox& box : scene_->object_boxes) {
+        for (const EnvBox& box : boxes) {
           const double bound = std::min(d, best);
           if (AabbGap(aabb, box.aabb) >= bound) continue;  // cannot come nearer
           d = std::min(d, PartBoxDistance(part, T_base_capsule, a, b, box, bound, request, &result));
         }
         return d;
       });
+}
+
+double CollisionWorld::ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool, double max_distance_m) const {
+  return ToolClearanceToBoxes(T_base_tool, "CollisionWorld::ToolClearanceToObjects: T_base_tool", max_distance_m,
+                              false);
+}
+
+double CollisionWorld::ToolClearanceToStatic(const Eigen::Isometry3d& T_base_tool, double max_distance_m) const {
+  return ToolClearanceToBoxes(T_base_tool, "CollisionWorld::ToolClearanceToStatic: T_base_tool", max_distance_m,
+                              true);
 }
 
 }  // namespace vfas::planner

@@ -189,6 +189,12 @@ class CollisionWorld final {
   /// >= max_distance_m). Throws as ToolClearanceToHuman.
   double ToolClearanceToObjects(const Eigen::Isometry3d& T_base_tool,
                                 double max_distance_m = std::numeric_limits<double>::infinity()) const;
+  /// The same to the nearest static box (AddStaticBox: the table, shelves, a turntable's
+  /// disc), m; infinity without static boxes. A grasp whose fingers would reach into the disc
+  /// under the object is one the final approach cannot arrive at. Throws as
+  /// ToolClearanceToHuman.
+  double ToolClearanceToStatic(const Eigen::Isometry3d& T_base_tool,
+                               double max_distance_m = std::numeric_limits<double>::infinity()) const;
 
   /// The robot's capsules at `q` (no margin), in config().robot order.
   std::vector<Capsule> RobotCapsulesAt(const Eigen::Ref<const Eigen::VectorXd>& q) const;
@@ -213,6 +219,11 @@ class CollisionWorld final {
   template <typename Distance>
   double ToolClearance(const Eigen::Isometry3d& T_base_tool, const char* what, double max_distance_m,
                        Distance distance) const;
+  // ToolClearance to the static boxes (`static_boxes`) or to the objects' boxes and capsules;
+  // each box whose bounding box is nearer than the best so far goes to the tool part's own FCL
+  // capsule
+  double ToolClearanceToBoxes(const Eigen::Isometry3d& T_base_tool, const char* what, double max_distance_m,
+                              bool static_boxes) const;
 
   const Kinematics& kinematics_;
   CollisionWorldConfig config_;

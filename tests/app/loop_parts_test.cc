@@ -1,5 +1,6 @@
-// app/loop_parts: the tracker's candidate penalty near a person (HumanClearancePenalty), on a
-// planner collision world with a human capsule placed at known distances from the gripper; the
+// app/loop_parts: the tracker's candidate penalties (HumanClearancePenalty, and the same
+// against the objects and the static scene), on a planner collision world with a human capsule,
+// objects and boxes placed at known distances from the gripper; the
 // predictor's feed-forward of the final approach's goal (ApproachFeedForward).
 
 #include <span>
@@ -97,6 +98,31 @@ TEST_F(HumanClearancePenaltyTest, TheObjectPenaltyScoresTheNeighboursAndAddsToTh
   ClearancePenaltySpec off = spec;
   off.weight = 0.0;
   EXPECT_EQ(ObjectClearancePenalty(world_, off, kPreGraspOffsetM)(T), 0.0);
+}
+
+TEST_F(HumanClearancePenaltyTest, TheScenePenaltyScoresTheStaticBoxesOnly) {
+  const ClearancePenaltySpec spec = TrackerSpec{}.scene_penalty;  // weight 1, 1 cm / 2 cm
+  ASSERT_DOUBLE_EQ(spec.weight, 1.0);
+  const auto scene = SceneClearancePenalty(world_, spec, kPreGraspOffsetM);
+  const Eigen::Isometry3d T = Grasp();  // approaching along +x
+  EXPECT_EQ(scene(T), 0.0) << "no static boxes";
+  // a wall 2.5 cm beyond the TCP along the approach: the finger envelope (axis 3.4 mm behind
+  // the TCP, radius 2 cm) is 8.4 mm clear at the grasp, 1 cm needed; the pre-grasp is 8 cm back
+  planner::Box wall;
+  wall.size_m = {0.1, 1.0, 1.0};
+  wall.T_base_box = Eigen::Translation3d(T.translation() + Eigen::Vector3d(0.025 + 0.05, 0.0, 0.0));
+  world_.AddStaticBox(wall);
+  EXPECT_NEAR(scene(T), 1.0 - 0.0084 / 0.01, 1e-9);
+  // the object penalty does not see the wall; a neighbour object is not the scene
+  EXPECT_EQ(ObjectClearancePenalty(world_, TrackerSpec{}.object_penalty, kPreGraspOffsetM)(T), 0.0);
+  const Eigen::Vector3d p = T * Eigen::Vector3d(0.0, 0.3, 0.0);
+  world_.SetObject(2, planner::Capsule{p, p, 0.01});
+  EXPECT_NEAR(scene(T), 1.0 - 0.0084 / 0.01, 1e-9);
+  // into the wall: the whole weight; weight 0: off
+  EXPECT_DOUBLE_EQ(scene(Eigen::Translation3d(0.02, 0.0, 0.0) * T), 1.0);
+  ClearancePenaltySpec off = spec;
+  off.weight = 0.0;
+  EXPECT_EQ(SceneClearancePenalty(world_, off, kPreGraspOffsetM)(T), 0.0);
 }
 
 TEST(ApproachFeedForwardTest, TheGoalMovesWithTheEstimateAndStopsWithIt) {

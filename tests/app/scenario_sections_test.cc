@@ -50,6 +50,9 @@ TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
   EXPECT_DOUBLE_EQ(defaults.tracker.object_penalty.weight, 1.0);
   EXPECT_DOUBLE_EQ(defaults.tracker.object_penalty.grasp_clearance_m, 0.01);
   EXPECT_DOUBLE_EQ(defaults.tracker.object_penalty.pregrasp_clearance_m, 0.02);
+  EXPECT_DOUBLE_EQ(defaults.tracker.scene_penalty.weight, 1.0);
+  EXPECT_DOUBLE_EQ(defaults.tracker.scene_penalty.grasp_clearance_m, 0.01);
+  EXPECT_DOUBLE_EQ(defaults.tracker.scene_penalty.pregrasp_clearance_m, 0.02);
   const Scenario rigid = LoadScenarioFromString(
       kCan + "human: {object: can, grip_rigid: true, grip_damping_nspm: 5}\n"
              "tracker: {evaluator: geometric, human_penalty: 0, human_pregrasp_clearance_m: 0.06}\n",
@@ -58,6 +61,14 @@ TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
   EXPECT_DOUBLE_EQ(rigid.human->grip_damping_nspm, 5.0);
   EXPECT_DOUBLE_EQ(rigid.tracker.human_penalty.weight, 0.0);
   EXPECT_DOUBLE_EQ(rigid.tracker.human_penalty.pregrasp_clearance_m, 0.06);
+  const Scenario scene = LoadScenarioFromString(
+      kCan + "tracker: {evaluator: geometric, scene_penalty: 0.5, scene_grasp_clearance_m: 0.02}\n", "s.yaml");
+  EXPECT_DOUBLE_EQ(scene.tracker.scene_penalty.weight, 0.5);
+  EXPECT_DOUBLE_EQ(scene.tracker.scene_penalty.grasp_clearance_m, 0.02);
+  EXPECT_DOUBLE_EQ(scene.tracker.scene_penalty.pregrasp_clearance_m, 0.02);
+  ExpectError(kCan + "tracker: {evaluator: geometric, scene_penalty: 11}\n", "tracker.scene_penalty", "out of range [0, 10]");
+  ExpectError(kCan + "tracker: {evaluator: geometric, scene_pregrasp_clearance_m: 0}\n", "tracker.scene_pregrasp_clearance_m",
+              "out of range (0, 0.5]");
 }
 
 TEST(ScenarioSectionsTest, TurntableSeedsDifferAcrossScenarioSeeds) {

@@ -262,6 +262,32 @@ TEST_F(CollisionWorldTest, ToolClearanceToObjectsMeasuresTheNeighbours) {
   EXPECT_THROW(world.ToolClearanceToObjects(bad), std::invalid_argument);
 }
 
+TEST_F(CollisionWorldTest, ToolClearanceToStaticMeasuresTheTableAndNotTheObjects) {
+  CollisionWorld world(kinematics_);
+  const Eigen::Isometry3d T_ready = kinematics_.ForwardKinematics(PandaReady());
+  ASSERT_TRUE(T_ready.linear().col(2).isApprox(-Eigen::Vector3d::UnitZ(), 1e-9)) << "ready points straight down";
+  EXPECT_TRUE(std::isinf(world.ToolClearanceToStatic(T_ready)));  // no static boxes
+  // an object under the hand is not the static scene
+  const Eigen::Vector3d below = T_ready * Eigen::Vector3d(0.0, 0.0, 0.03);
+  world.SetObject(1, Capsule{below, below, 0.005});
+  EXPECT_TRUE(std::isinf(world.ToolClearanceToStatic(T_ready)));
+  world.RemoveObject(1);
+  // a table whose top is 3 cm below the TCP: the finger envelope (its axis 3.4 mm behind the
+  // TCP, radius 2 cm, level) is 3 + 0.34 - 2 = 1.34 cm above it; the object clearance ignores it
+  Box table;
+  table.size_m = {1.0, 1.0, 0.1};
+  table.T_base_box = Eigen::Translation3d(T_ready.translation() - Eigen::Vector3d(0.0, 0.0, 0.03 + 0.05));
+  world.AddStaticBox(table);
+  EXPECT_NEAR(world.ToolClearanceToStatic(T_ready), 0.0134, 1e-9);
+  EXPECT_TRUE(std::isinf(world.ToolClearanceToObjects(T_ready)));
+  // capped: something at least max_distance_m; pushed 2 cm down into it: 0
+  EXPECT_GE(world.ToolClearanceToStatic(T_ready, 0.01), 0.01);
+  EXPECT_EQ(world.ToolClearanceToStatic(Eigen::Translation3d(0.0, 0.0, -0.02) * T_ready), 0.0);
+  Eigen::Isometry3d bad = T_ready;
+  bad.translation().z() = std::nan("");
+  EXPECT_THROW(world.ToolClearanceToStatic(bad), std::invalid_argument);
+}
+
 TEST_F(CollisionWorldTest, TargetMayEnterBetweenTheFingersOnlyWhenAllowed) {
   CollisionWorld world(kinematics_);
   const Eigen::Isometry3d T_tcp = kinematics_.ForwardKinematics(PandaReady());
