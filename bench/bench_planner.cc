@@ -194,6 +194,40 @@ void BM_ObjectClearancePenalty_49Candidates(benchmark::State& state) {
 }
 BENCHMARK(BM_ObjectClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
 
+// The tracker's candidate penalty near the static scene (app::SceneClearancePenalty) for one
+// Step's 49 candidates around a rim grasp on a bowl riding a turntable: the table, the disc
+// and its base as the episode's planner scene has them.
+void BM_SceneClearancePenalty_49Candidates_Turntable(benchmark::State& state) {
+  planner::CollisionWorld world(Panda());
+  planner::Box table;
+  table.T_base_box = Eigen::Translation3d(0.5, 0.0, -0.02);
+  table.size_m = {1.2, 1.6, 0.04};
+  world.AddStaticBox(table);
+  planner::Box disc;
+  disc.T_base_box = Eigen::Translation3d(0.55, 0.0, 0.04);
+  disc.size_m = {0.4, 0.4, 0.02};
+  world.AddStaticBox(disc);
+  planner::Box base;
+  base.T_base_box = Eigen::Translation3d(0.55, 0.0, 0.015);
+  base.size_m = {0.2, 0.2, 0.03};
+  world.AddStaticBox(base);
+  const auto penalty = app::SceneClearancePenalty(world, app::TrackerSpec{}.scene_penalty, 0.08);
+  const Eigen::Vector3d rim(0.44, -0.14, 0.09);  // a bowl's rim 4 cm above the disc
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.06, 0.06);
+  std::vector<Eigen::Isometry3d> candidates;
+  for (int n = 0; n < 49; ++n) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = (Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(0.4 + u(rng), Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))  // down, tilted 23° outwards
+                     .toRotationMatrix();
+    T.translation() = rim + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    candidates.push_back(T);
+  }
+  ScoreCandidates(state, penalty, candidates);
+}
+BENCHMARK(BM_SceneClearancePenalty_49Candidates_Turntable)->Unit(benchmark::kMicrosecond);
+
 void BM_ForwardKinematics(benchmark::State& state) {
   const std::vector<Eigen::VectorXd> qs = RandomConfigurations(1000, 4, nullptr);
   std::size_t i = 0;
