@@ -15,10 +15,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::app {
 namespace {
 
 namespace fs = std::filesystem;
+using vfas::test::ThrowsWithMessage;
 
 // The ready pose holds a can on a pedestal between its open fingers: close, hold, lift 10 cm.
 // The judge decides success at about 1.26 s; with the fingers left open, a timeout at 1.9 s.
@@ -341,12 +344,9 @@ TEST_F(CampaignRunnerTest, MalformedCampaignKeysAreErrorsAtTheirLine) {
                                                              "  rows: [object]\n  paper:\n"
                                                              "    - {object: spoon, success_rate: 0.5}\n"));
   std::ostringstream progress;
-  try {
-    RunCampaign(campaign, Options("out"), progress);
-    FAIL() << "no throw";
-  } catch (const ScenarioError& e) {
-    EXPECT_TRUE(Contains(e.what(), "cells.yaml:6:7: report.paper[0]: matches no cell of the table (object=spoon)")) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>(
+      [&] { RunCampaign(campaign, Options("out"), progress); },
+      {"cells.yaml:6:7: report.paper[0]: matches no cell of the table (object=spoon)"}));
   EXPECT_FALSE(fs::exists(dir_ / "out" / "campaign.json"));
   CampaignRunOptions nothing = Options("out");
   nothing.only = "spoon";

@@ -6,8 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::app {
 namespace {
+
+using vfas::test::ThrowsWithMessage;
 
 const std::string kCampaigns = std::string(VFAS_SOURCE_DIR) + "/scenarios/campaigns/";
 
@@ -149,28 +153,15 @@ TEST(CampaignTest, BadOverridesAndFilesAreClearErrors) {
   const CampaignFiles files("vfas_campaign");
   const auto write = [&](const std::string& name, const std::string& text) { return files.Write(name, text); };
   const std::string scenario = std::string(VFAS_SOURCE_DIR) + "/scenarios/handover_bowl.yaml";
-  try {
-    LoadCampaign(write("missing.yaml", "scenarios: [nope.yaml]\n"));
-    FAIL() << "no throw";
-  } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find("missing.yaml:1:"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>(
+      [&] { LoadCampaign(write("missing.yaml", "scenarios: [nope.yaml]\n")); },
+      {"missing.yaml:1:"}));
   EXPECT_THROW(LoadCampaign(write("tries.yaml", "scenarios: [" + scenario + "]\ntries: 0\n")), ScenarioError);
   EXPECT_THROW(LoadCampaign(write("key.yaml", "scenarios: [" + scenario + "]\nrepeat: 2\n")), ScenarioError);
   const Campaign c = LoadCampaign(write("bad_value.yaml", "scenarios: [" + scenario + "]\nvary:\n  human.participant: [nobody]\n"));
-  try {
-    LoadEpisode(c.episodes.at(0));
-    FAIL() << "no throw";
-  } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown participant"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>([&] { LoadEpisode(c.episodes.at(0)); }, {"unknown participant"}));
   const Campaign c2 = LoadCampaign(write("bad_path.yaml", "scenarios: [" + scenario + "]\nvary:\n  objects[5].name: [x]\n"));
-  try {
-    LoadEpisode(c2.episodes.at(0));
-    FAIL() << "no throw";
-  } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find("objects[5].name"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>([&] { LoadEpisode(c2.episodes.at(0)); }, {"objects[5].name"}));
 }
 
 TEST(CampaignTest, ATiedKeyTakesItsVaryKeysValueAndBadTiesAreErrors) {

@@ -20,11 +20,13 @@
 
 #include "core/grasp_dataset.h"
 #include "tests/app/vfas_cli.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::app {
 namespace {
 
 namespace fs = std::filesystem;
+using vfas::test::ThrowsWithMessage;
 
 fs::path TempDir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("vfas_dataset_" + name + "_" + std::to_string(::getpid()));
@@ -154,12 +156,7 @@ TEST(DatasetBuilderTest, SameSeedGivesIdenticalBytesOnAnyNumberOfThreads) {
 TEST(DatasetBuilderTest, BadConfigurationNamesTheField) {
   GraspDatasetConfig config = Tiny();
   config.jobs = 0;
-  try {
-    BuildGraspDataset(config, TempDir("bad"));
-    FAIL() << "expected std::invalid_argument";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("jobs"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { BuildGraspDataset(config, TempDir("bad")); }, {"jobs"}));
   config = Tiny();
   config.objects = DatasetObjectSet::kCatalogue;
   config.num_objects = 9;

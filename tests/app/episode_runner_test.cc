@@ -14,11 +14,13 @@
 #include <opencv2/videoio.hpp>
 
 #include "app/scenario.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::app {
 namespace {
 
 namespace fs = std::filesystem;
+using vfas::test::ThrowsWithMessage;
 
 const std::string kSource = VFAS_SOURCE_DIR;
 
@@ -341,12 +343,8 @@ TEST(EpisodeRunnerTest, EveryShippedScenarioLoadsForRun) {
 
 // Bad input names what is wrong.
 void ExpectScenarioError(const std::string& yaml, const std::string& needle) {
-  try {
-    LoadScenarioFromString(yaml, "bad.yaml");
-    ADD_FAILURE() << "no error for:\n" << yaml;
-  } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>([&] { LoadScenarioFromString(yaml, "bad.yaml"); }, {needle}))
+      << "for:\n" << yaml;
 }
 
 TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
@@ -380,12 +378,7 @@ TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
 
   // no judge: nothing says what to grasp
   const Scenario no_judge = LoadScenarioFromString("objects:\n  - {name: can, model: can}\n", "no_judge.yaml");
-  try {
-    RunEpisode(no_judge, {});
-    ADD_FAILURE() << "no error without a judge";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("judge"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { RunEpisode(no_judge, {}); }, {"judge"}));
 }
 
 }  // namespace

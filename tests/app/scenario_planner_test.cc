@@ -5,20 +5,18 @@
 
 #include "app/plan_runner.h"
 #include "app/scenario.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::app {
 namespace {
 
+using vfas::test::ThrowsWithMessage;
+
 const std::string kScenarios = std::string(VFAS_SOURCE_DIR) + "/scenarios/";
 
 void ExpectError(const std::string& yaml, const std::string& where, const std::string& what) {
-  try {
-    LoadScenarioFromString(yaml, "t.yaml");
-    FAIL() << "no error for:\n" << yaml;
-  } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>([&] { LoadScenarioFromString(yaml, "t.yaml"); }, {where, what}))
+      << "for:\n" << yaml;
 }
 
 const std::string kCan = "objects:\n  - {name: can, model: can}\n";

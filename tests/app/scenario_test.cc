@@ -9,10 +9,13 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::app {
 namespace {
 
 namespace fs = std::filesystem;
+using vfas::test::ThrowsWithMessage;
 
 // The message LoadScenarioFromString(yaml, "s.yaml") throws; a test failure if it throws none.
 std::string ErrorOf(const std::string& yaml) {
@@ -457,12 +460,9 @@ TEST_F(ScenarioFileTest, OverridesCreateSectionsTheFileLeavesOut) {
   EXPECT_EQ(s.seed, 4u);
   EXPECT_EQ(s.tracker.config.sampler.nominal_draws, 24);
   // a missing section is created, but its keys are still checked, and a missing list has no index
-  try {
-    LoadScenario(path, {{"tracker.num_drawz", "5"}});
-    ADD_FAILURE() << "no ScenarioError";
-  } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find("tracker.num_drawz: unknown key"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>(
+      [&] { LoadScenario(path, {{"tracker.num_drawz", "5"}}); },
+      {"tracker.num_drawz: unknown key"}));
   try {
     LoadScenario(path, {{"objects[0].name", "can"}});
     ADD_FAILURE() << "no ScenarioError";

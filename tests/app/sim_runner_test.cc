@@ -7,11 +7,13 @@
 
 #include "app/joint_script.h"
 #include "app/video.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::app {
 namespace {
 
 namespace fs = std::filesystem;
+using vfas::test::ThrowsWithMessage;
 
 const std::string kDefault = std::string(VFAS_SOURCE_DIR) + "/scenarios/default.yaml";
 
@@ -72,12 +74,7 @@ TEST(SimRunnerTest, UnwritableVideoPathIsAClearError) {
   SimOptions options;
   options.duration_s = 0.1;
   options.video_path = "/nonexistent_dir/x.mp4";
-  try {
-    RunSim(scenario, options);
-    FAIL() << "no throw";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent_dir"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>([&] { RunSim(scenario, options); }, {"/nonexistent_dir"}));
 }
 
 TEST(JointScriptTest, MinimumJerkBetweenWaypoints) {

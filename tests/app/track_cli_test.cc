@@ -19,6 +19,7 @@
 #include "hw/tum_recording.h"
 #include "tests/core/synthetic_scene.h"
 #include "tests/app/vfas_cli.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::app {
 namespace {
@@ -29,6 +30,7 @@ using core::synthetic::TabletopScene;
 
 using vfas::test::CliResult;
 using vfas::test::RunVfas;
+using vfas::test::ThrowsWithMessage;
 using Result = CliResult;
 
 std::string PoseText(const Eigen::Isometry3d& T) {
@@ -158,12 +160,9 @@ TEST_F(TrackCliTest, ScenarioSelectsTheBackend) {
   EXPECT_EQ(live.backend.live.watchdog.max_frame_age_s, 0.1);
   // selecting live without the libraries: the runner's first check says how to enable them
   if (!hw::RealSenseBuiltIn() || !hw::FrankaBuiltIn()) {
-    try {
-      hw::RequireLiveBackend(live.backend.live.camera, live.backend.live.robot);
-      FAIL() << "no error";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find("docs/hardware.md"), std::string::npos) << e.what();
-    }
+    EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>(
+        [&] { hw::RequireLiveBackend(live.backend.live.camera, live.backend.live.robot); },
+        {"docs/hardware.md"}));
   }
 }
 

@@ -12,6 +12,7 @@
 
 #include "core/grasp_scoring.h"
 #include "tests/core/synthetic_scene.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::core {
 namespace {
@@ -19,6 +20,7 @@ namespace {
 using Eigen::Vector3d;
 using synthetic::Pose;
 using synthetic::SceneBox;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
@@ -196,12 +198,8 @@ TEST(GeometricEvaluatorTest, BatchMatchesSingleCropsAndChecksItsOutput) {
 TEST(GeometricEvaluatorTest, InvalidConfigThrowsNamingTheField) {
   GeometricEvaluatorConfig config;
   config.cap_cos_max = 0.2;
-  try {
-    GeometricEvaluator evaluator(config);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("cap_cos_max"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(
+      ThrowsWithMessage<std::invalid_argument>([&] { GeometricEvaluator evaluator(config); }, {"cap_cos_max"}));
 }
 
 }  // namespace

@@ -8,12 +8,15 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::core {
 namespace {
 
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
 using Kind = GraspPredictorConfig::Kind;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kDt = 0.06;  // about the tracker's period on the 2-core machine
 
@@ -132,20 +135,14 @@ TEST(GraspPredictorTest, BadInputIsAnError) {
   EXPECT_THROW(predictor.Update(At(Vector3d::Zero()), nan), std::invalid_argument);
   EXPECT_THROW(predictor.Update(At(Vector3d::Zero()), 0.0, Vector3d(0, nan, 0)), std::invalid_argument);
   predictor.Update(At(Vector3d::Zero()), 1.0);
-  try {
-    predictor.Update(At(Vector3d::Zero()), 1.0);
-    FAIL() << "a repeated timestamp was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("timestamps must increase"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { predictor.Update(At(Vector3d::Zero()), 1.0); },
+      {"timestamps must increase"}));
   GraspPredictorConfig config;
   config.velocity_smoothing_s = 0.0;
-  try {
-    GraspPredictor bad(config);
-    FAIL() << "a zero time constant was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("velocity_smoothing_s"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { GraspPredictor bad(config); },
+      {"velocity_smoothing_s"}));
 }
 
 }  // namespace

@@ -8,12 +8,15 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::core {
 namespace {
 
 using Eigen::Isometry3d;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
@@ -194,13 +197,9 @@ TEST(GraspSamplerTest, SameSeedSameCandidatesOtherSeedOthers) {
 TEST(GraspSamplerTest, InvalidConfigThrowsNamingTheField) {
   GraspSamplerConfig config;
   config.growth_factor = 0.9;
-  try {
-    GraspSampler sampler(config, 1);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("growth_factor"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("0.9"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { GraspSampler sampler(config, 1); },
+      {"growth_factor", "0.9"}));
   config = GraspSamplerConfig{};
   config.fine_draw_fraction = 1.5;
   EXPECT_THROW(GraspSampler(config, 1), std::invalid_argument);

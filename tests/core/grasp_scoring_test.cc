@@ -8,12 +8,15 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::core {
 namespace {
 
 using Eigen::Isometry3d;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -169,12 +172,7 @@ TEST(GraspScoringTest, NoiseTableHasNormalTails) {
 TEST(GraspScoringTest, InvalidConfigThrowsNamingTheField) {
   GraspScoringConfig config;
   config.noise_copies = 0;
-  try {
-    GraspScorer scorer(config, 1);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("noise_copies"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { GraspScorer scorer(config, 1); }, {"noise_copies"}));
 }
 
 }  // namespace

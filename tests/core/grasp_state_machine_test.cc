@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::core {
 namespace {
 
@@ -17,6 +19,7 @@ using Eigen::AngleAxisd;
 using Eigen::Isometry3d;
 using Eigen::Translation3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kPi = std::numbers::pi;
@@ -148,17 +151,10 @@ TEST(GraspStateMachineConfigTest, ValidateNamesEveryBadFieldAndValue) {
   config.timeout_s = kNan;
   config.final_track_distance_m = -0.01;
   config.back_off_timeout_s = 0.0;
-  try {
-    config.Validate();
-    FAIL() << "expected std::invalid_argument";
-  } catch (const std::invalid_argument& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("pregrasp_offset_m = -0.08"), std::string::npos) << message;
-    EXPECT_NE(message.find("reached_iterations = 0"), std::string::npos) << message;
-    EXPECT_NE(message.find("timeout_s = nan"), std::string::npos) << message;
-    EXPECT_NE(message.find("final_track_distance_m = -0.01"), std::string::npos) << message;
-    EXPECT_NE(message.find("back_off_timeout_s = 0"), std::string::npos) << message;
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { config.Validate(); },
+      {"pregrasp_offset_m = -0.08", "reached_iterations = 0", "timeout_s = nan", "final_track_distance_m = -0.01",
+       "back_off_timeout_s = 0"}));
 }
 
 TEST(GraspStateMachineConfigTest, InfinityDisablesABudgetButNotADistance) {

@@ -15,6 +15,7 @@
 #include "core/geometric_evaluator.h"
 #include "core/grasp_scoring.h"
 #include "tests/core/synthetic_scene.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::core {
 namespace {
@@ -23,6 +24,7 @@ using Eigen::Isometry3d;
 using Eigen::Vector3d;
 using synthetic::Pose;
 using synthetic::TabletopScene;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kPeriodS = 0.05;
@@ -264,14 +266,9 @@ TEST(VfasTrackerTest, CandidatePenaltyIsSubtractedBeforeTheBestIsChosen) {
   // a penalty that is not a finite non-negative number is an error naming the candidate
   VfasTracker broken(StaticConfig(), evaluator_a);
   broken.SetCandidatePenalty([](const Isometry3d&) { return std::nan(""); });
-  try {
-    broken.Step(frame, seed);
-    FAIL() << "a NaN penalty was accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("candidate penalty must be finite and >= 0, got nan for candidate 0"),
-              std::string::npos)
-        << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>(
+      [&] { broken.Step(frame, seed); },
+      {"candidate penalty must be finite and >= 0, got nan for candidate 0"}));
   broken.SetCandidatePenalty([](const Isometry3d&) { return -0.5; });
   EXPECT_THROW(broken.Step(WithTimestamp(frame, 0.05), seed), std::runtime_error);
 }

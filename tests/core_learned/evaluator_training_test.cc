@@ -13,12 +13,14 @@
 #include "core/grasp_crop.h"
 #include "core/learned/learned_evaluator.h"
 #include "tests/core_learned/synthetic_grasps.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::core::learned {
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using vfas::test::ThrowsWithMessage;
 
 class EvaluatorTrainingTest : public ::testing::Test {
  protected:
@@ -92,12 +94,7 @@ TEST_F(EvaluatorTrainingTest, TinyEndToEndLossFallsAndHeldOutAccuracyBeatsChance
 TEST_F(EvaluatorTrainingTest, RejectsBadSettingsNamingTheField) {
   EvaluatorTrainingConfig config;
   config.batch_size = 1;
-  try {
-    config.Validate();
-    ADD_FAILURE();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("batch_size"));
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { config.Validate(); }, {"batch_size"}));
 }
 
 }  // namespace

@@ -14,12 +14,14 @@
 #include "core/grasp_crop.h"
 #include "core/learned/learned_evaluator.h"
 #include "tests/core_learned/synthetic_grasps.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::core::learned {
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using vfas::test::ThrowsWithMessage;
 
 class PointNetModelTest : public ::testing::Test {
  protected:
@@ -126,13 +128,10 @@ TEST_F(PointNetModelTest, SaveThenLoadGivesIdenticalOutputs) {
 
 TEST_F(PointNetModelTest, MissingCorruptOrMismatchedFilesThrowNamingTheFile) {
   const auto expect_error = [](const fs::path& path, const std::string& problem) {
-    try {
-      LearnedEvaluator evaluator(path);
-      ADD_FAILURE() << "no error for " << path;
-    } catch (const std::runtime_error& e) {
-      EXPECT_THAT(e.what(), HasSubstr(path.string()));
-      EXPECT_THAT(e.what(), HasSubstr(problem));
-    }
+    EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>(
+        [&] { LearnedEvaluator evaluator(path); },
+        {path.string(), problem}))
+        << "for " << path;
   };
   expect_error(dir_ / "nope.pt", "no such weights file");
 

@@ -8,11 +8,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::humansim {
 namespace {
 
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 Isometry3d Pose(const Vector3d& p, double yaw_rad = 0.0) {
   Isometry3d T = Isometry3d::Identity();
@@ -49,12 +52,7 @@ TEST(HandScriptTest, RangeDrawsInsideAndFixedRangesGiveTheirValue) {
     EXPECT_LE(v, 0.5);
   }
   EXPECT_EQ(Range::Fixed(1.25).Sample(rng), 1.25);
-  try {
-    Range{0.5, 0.2}.Sample(rng);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("[0.5, 0.2]"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { Range{0.5, 0.2}.Sample(rng); }, {"[0.5, 0.2]"}));
 }
 
 TEST(HandScriptTest, MinimumJerkScalingHasZeroVelocityAndAccelerationAtItsEnds) {
@@ -235,20 +233,13 @@ TEST(HandScriptTest, BadValuesNameTheMotionAndField) {
   HesitateMotion hesitate;
   hesitate.stop_fraction = Range::Fixed(1.5);
   script.motions = {HoldMotion{}, hesitate};
-  try {
-    ExpandHandScript(script, 0);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("motion 1 (hesitate): stop_fraction"), std::string::npos)
-        << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { ExpandHandScript(script, 0); },
+      {"motion 1 (hesitate): stop_fraction"}));
   script.motions = {HoldMotion{Range{2.0, 1.0}}};
-  try {
-    ExpandHandScript(script, 0);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("motion 0 (hold): duration_s"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { ExpandHandScript(script, 0); },
+      {"motion 0 (hold): duration_s"}));
   RotateMotion turn;
   turn.axis_world = Vector3d::Zero();
   script.motions = {turn};

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "humansim/hand_script.h"
+#include "tests/support/expect_throw.h"
 #include "twin/bullet_conversions.h"
 #include "twin/object_model.h"
 #include "twin/sim_world.h"
@@ -21,6 +22,7 @@ namespace {
 using Eigen::Isometry3d;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 constexpr int kPalmParts = 4;
 constexpr int kDigitParts = kNumFingers * kSegmentsPerFinger;
@@ -374,20 +376,14 @@ TEST(HumanHandTest, RejectsBadConfigurations) {
   twin::SimWorld world({});
   HumanHandConfig config = Hand(Handedness::kRight);
   config.hand_scale = 3.0;
-  try {
-    HumanHand hand(world, config, Isometry3d::Identity());
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("hand_scale"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { HumanHand hand(world, config, Isometry3d::Identity()); },
+      {"hand_scale"}));
   config = Hand(Handedness::kRight);
   config.grip_stiffness_npm = 0.0;
-  try {
-    HumanHand hand(world, config, Isometry3d::Identity());
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("grip_stiffness_npm must be > 0"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { HumanHand hand(world, config, Isometry3d::Identity()); },
+      {"grip_stiffness_npm must be > 0"}));
   config = Hand(Handedness::kRight);
   config.grip_damping_nspm = -1.0;
   EXPECT_THROW(HumanHand(world, config, Isometry3d::Identity()), std::invalid_argument);

@@ -11,6 +11,7 @@
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
 #include "tests/twin/panda_test_util.h"
 
 #include "twin/bullet_conversions.h"
@@ -30,6 +31,7 @@ using Vector7d = Eigen::Matrix<double, 7, 1>;
 
 using test::NoTable;
 using test::PitchIk;
+using test::ThrowsWithMessage;
 const Vector7d kReady = test::kPandaReady;
 
 
@@ -507,12 +509,12 @@ TEST(EpisodeJudgeTest, RejectsBadArgumentsNamingThem) {
   auto expect_error = [&](std::vector<const btCollisionObject*> supports,
                           std::vector<const btCollisionObject*> human, JudgeConfig config,
                           const std::string& words) {
-    try {
-      EpisodeJudge judge(rig.world(), rig.robot(), rig.box(), std::move(supports), std::move(human), config);
-      FAIL() << "no throw for " << words;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
-    }
+    EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+        [&] {
+          EpisodeJudge judge(rig.world(), rig.robot(), rig.box(), std::move(supports), std::move(human), config);
+        },
+        {words}))
+        << "for " << words;
   };
   expect_error({nullptr}, {}, {}, "support 0 is null");
   expect_error({rig.pedestal()}, {rig.robot().finger_collider(0)}, {}, "robot collider");

@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "humansim/human_sim.h"
+#include "tests/support/expect_throw.h"
 #include "twin/object_model.h"
 #include "twin/twin_scene.h"
 
@@ -18,6 +19,7 @@ namespace {
 using Eigen::Isometry3d;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 // The gripper waits at (0.45, 0, 0.35) facing the person, who stands towards +x.
 HandoverSite Site() {
@@ -61,12 +63,7 @@ TEST(ParticipantTest, EightStudyParticipantsThatDiffer) {
   EXPECT_LT(left, 8);
   EXPECT_EQ(StudyObjects(), (std::vector<std::string>{"bowl", "bottle", "small_box", "mustard"}));
   EXPECT_EQ(StudyParticipant("p3").handedness, Handedness::kLeft);
-  try {
-    StudyParticipant("p9");
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("p1, p2"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { StudyParticipant("p9"); }, {"p1, p2"}));
 }
 
 TEST(ParticipantTest, PlansAreReproducibleFromTheirSeed) {
@@ -181,20 +178,14 @@ TEST(ParticipantTest, RejectsBadProfilesAndSites) {
   const twin::ObjectModel can = twin::MakeCatalogObject("can");
   ParticipantProfile p = StudyParticipant("p1");
   p.hesitate_probability = 1.5;
-  try {
-    MakeHandoverPlan(p, can, Site(), 20.0, 0);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("hesitate_probability"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { MakeHandoverPlan(p, can, Site(), 20.0, 0); },
+      {"hesitate_probability"}));
   p = StudyParticipant("p1");
   p.reach_height_m = {0.1, -0.1};
-  try {
-    MakeHandoverPlan(p, can, Site(), 20.0, 0);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("reach_height_m"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { MakeHandoverPlan(p, can, Site(), 20.0, 0); },
+      {"reach_height_m"}));
   HandoverSite vertical = Site();
   vertical.u_world_human = Vector3d::UnitZ();
   EXPECT_THROW(MakeHandoverPlan(StudyParticipant("p1"), can, vertical, 20.0, 0), std::invalid_argument);

@@ -13,6 +13,7 @@
 #include <btBulletDynamicsCommon.h>
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
 #include "twin/bullet_conversions.h"
 #include "twin/object_model.h"
 #include "twin/sim_world.h"
@@ -22,6 +23,7 @@ namespace {
 
 using twin::SimObject;
 using twin::SimWorld;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kOmega = 2.0 * std::numbers::pi / 10.0;
@@ -170,12 +172,8 @@ TEST(TurntableTest, WaitsForStartWhenNoStartTimeIsGiven) {
 TEST(TurntableTest, RejectsBadConfigurationsNamingTheField) {
   auto world = MakeWorld();
   auto expect_error = [&](TurntableConfig config, const std::string& field) {
-    try {
-      Turntable turntable(*world, config);
-      FAIL() << "no throw for " << field;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-    }
+    EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { Turntable turntable(*world, config); }, {field}))
+        << "for " << field;
   };
   TurntableConfig c;
   c.disc_radius_m = 0.0;

@@ -13,12 +13,14 @@
 
 #include "planner/collision_world.h"
 #include "tests/planner/planner_test_util.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::planner {
 namespace {
 
 using test::AxisBox;
 using test::PandaReady;
+using vfas::test::ThrowsWithMessage;
 
 Eigen::VectorXd Q(std::initializer_list<double> values) {
   Eigen::VectorXd q(static_cast<Eigen::Index>(values.size()));
@@ -360,12 +362,7 @@ TEST_F(CollisionWorldTest, MotionThroughAnObstacleIsInvalidThoughBothEndsAreFree
 TEST_F(CollisionWorldTest, RejectsBadInputNamingIt) {
   CollisionWorld world(kinematics_);
   Box box = AxisBox({0.5, 0, 0}, {0.1, -0.1, 0.1});
-  try {
-    world.AddStaticBox(box);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("size must be positive"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { world.AddStaticBox(box); }, {"size must be positive"}));
   box = AxisBox({0.5, 0, std::nan("")}, {0.1, 0.1, 0.1});
   EXPECT_THROW(world.SetObject(1, box), std::invalid_argument);
   const Capsule bad{{0, 0, 0}, {0, 0, 1}, 0.0};

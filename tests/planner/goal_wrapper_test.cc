@@ -11,12 +11,14 @@
 
 #include "planner/goal_wrapper.h"
 #include "tests/planner/planner_test_util.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::planner {
 namespace {
 
 using test::AxisBox;
 using test::PandaReady;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kDt = 0.01;  // 100 Hz
 
@@ -301,12 +303,9 @@ TEST_F(GoalWrapperTest, RejectsBadInputNamingIt) {
   GoalWrapper wrapper(world);
   Eigen::Isometry3d nan_goal = ReadyTcp();
   nan_goal(2, 3) = std::nan("");
-  try {
-    wrapper.Tick(nan_goal, StateAt(PandaReady()), kDt);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("T_base_goal"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { wrapper.Tick(nan_goal, StateAt(PandaReady()), kDt); },
+      {"T_base_goal"}));
   EXPECT_THROW(wrapper.Tick(ReadyTcp(), StateAt(Eigen::VectorXd::Zero(6)), kDt), std::invalid_argument);
   EXPECT_THROW(wrapper.Tick(ReadyTcp(), StateAt(PandaReady()), 0.0), std::invalid_argument);
   TickOptions nan_speed;
@@ -319,14 +318,9 @@ TEST_F(GoalWrapperTest, RejectsBadInputNamingIt) {
   bad.velocity_scale = 1.5;
   bad.lookahead_m = -1.0;
   bad.detour_deceleration_mps2 = 0.0;
-  try {
-    GoalWrapper w(world, bad);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("velocity_scale 1.5"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("lookahead_m -1"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("detour_deceleration_mps2 0"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { GoalWrapper w(world, bad); },
+      {"velocity_scale 1.5", "lookahead_m -1", "detour_deceleration_mps2 0"}));
 }
 
 // Property: among random boxes and capsules, with a goal that moves along a random line, no

@@ -19,11 +19,14 @@
 
 #include "planner/kinematics.h"
 #include "tests/planner/planner_test_util.h"
+#include "tests/support/expect_throw.h"
 #include "twin/sim_world.h"
 #include "twin/twin_scene.h"
 
 namespace vfas::planner {
 namespace {
+
+using vfas::test::ThrowsWithMessage;
 
 double RotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
@@ -151,21 +154,13 @@ TEST(KinematicsTest, RejectsBadInputNamingIt) {
   const Kinematics kinematics;
   Eigen::VectorXd q = test::PandaReady();
   q[2] = std::nan("");
-  try {
-    kinematics.ForwardKinematics(q);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("q must have 7 finite"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { kinematics.ForwardKinematics(q); },
+      {"q must have 7 finite"}));
   EXPECT_THROW(kinematics.CalcJacobian(Eigen::VectorXd::Zero(6)), std::invalid_argument);
   Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
   bad(0, 3) = std::nan("");
-  try {
-    kinematics.SolveIk(bad, {});
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("T_base_tip"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { kinematics.SolveIk(bad, {}); }, {"T_base_tip"}));
   bad = Eigen::Isometry3d::Identity();
   bad.linear() *= 2.0;
   EXPECT_THROW(kinematics.SolveIk(bad, {}), std::invalid_argument);

@@ -9,12 +9,14 @@
 
 #include "planner/replanner.h"
 #include "tests/planner/planner_test_util.h"
+#include "tests/support/expect_throw.h"
 
 namespace vfas::planner {
 namespace {
 
 using test::AxisBox;
 using test::PandaReady;
+using vfas::test::ThrowsWithMessage;
 
 // A cluttered scene: table, a wall, a post, a hovering human forearm.
 struct Scene {
@@ -202,14 +204,9 @@ TEST_F(ReplannerTest, RejectsBadInput) {
   bad.max_time_s = 0.0;
   bad.goal_backoffs_m = {0.05};
   bad.ik_retry_random_seeds = -1;
-  try {
-    Replanner r(world, bad);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("max_time_s"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("goal_backoffs_m"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("ik_retry_random_seeds"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { Replanner r(world, bad); },
+      {"max_time_s", "goal_backoffs_m", "ik_retry_random_seeds"}));
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
 #include "twin/convex_polytope.h"
 #include "twin/object_model.h"
 #include "twin/procedural_objects.h"
@@ -23,6 +24,7 @@ namespace {
 
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 // Every property a candidate must have.
 void ExpectAntipodal(const AntipodalSampler& sampler, const AntipodalGrasp& g, const std::string& what) {
@@ -150,12 +152,9 @@ TEST(AntipodalSamplerTest, AcceptTestSeesEveryFrameAndOnlyAcceptedOnesAreKept) {
 TEST(AntipodalSamplerTest, BadConfigurationNamesTheField) {
   AntipodalSamplerConfig config;
   config.max_width_m = 0.1;
-  try {
-    const AntipodalSampler sampler(MakeCatalogObject("can"), config);
-    FAIL() << "expected std::invalid_argument";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("max_width_m"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { const AntipodalSampler sampler(MakeCatalogObject("can"), config); },
+      {"max_width_m"}));
 }
 
 TEST(ProceduralObjectsTest, SeriesIsDeterministicVariedAndStandsOnItsBase) {

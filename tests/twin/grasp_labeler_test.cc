@@ -13,11 +13,14 @@
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::twin {
 namespace {
 
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 // A 4 × 6 × 8 cm box, 0.2 kg, its frame at its centre.
 ObjectModel TestBox() {
@@ -117,12 +120,9 @@ TEST(GraspLabelerTest, LabelsAreIdenticalRepeatedAndOnAnyNumberOfThreads) {
 TEST(GraspLabelerTest, BadConfigurationNamesTheField) {
   GraspLabelerConfig config;
   config.grasp_force_n = 100.0;
-  try {
-    const GraspLabeler labeler(TestBox(), config);
-    FAIL() << "expected std::invalid_argument";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("grasp_force_n"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { const GraspLabeler labeler(TestBox(), config); },
+      {"grasp_force_n"}));
   ObjectModel empty = TestBox();
   empty.collision.clear();
   EXPECT_THROW(GraspLabeler{empty}, std::invalid_argument);

@@ -4,10 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
 #include "twin/twin_scene.h"
 
 namespace vfas::twin {
 namespace {
+
+using vfas::test::ThrowsWithMessage;
 
 // A "real" robot (a twin of its own, driven through its port under physics) and the mirror.
 class MirrorRobotTest : public ::testing::Test {
@@ -60,12 +63,7 @@ TEST_F(MirrorRobotTest, ClampsEncoderNoiseAtALimitAndRefusesMore) {
   EXPECT_EQ(mirror.clamped_joints(), 1);
   EXPECT_DOUBLE_EQ(mirror_scene_.robot().q()[3], limits[3].upper);
   s.q[3] = limits[3].upper + 0.05;
-  try {
-    mirror.Follow(s);
-    FAIL() << "no error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("panda_joint4"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { mirror.Follow(s); }, {"panda_joint4"}));
   s.q.conservativeResize(6);
   EXPECT_THROW(mirror.Follow(s), std::invalid_argument);
   EXPECT_THROW(mirror.Follow(real_.robot().ReadState(), 0.5), std::invalid_argument);  // wider than the hand

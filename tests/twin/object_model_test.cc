@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/expect_throw.h"
+
 namespace vfas::twin {
 namespace {
 
@@ -23,6 +25,7 @@ using Eigen::Isometry3d;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
+using vfas::test::ThrowsWithMessage;
 
 // ---------------------------------------------------------------------------------------------
 // Geometry of parts, computed here without tessellating.
@@ -377,16 +380,9 @@ TEST(ObjectModelTest, BowlRimCanBePinched) {
 }
 
 TEST(ObjectModelTest, UnknownCatalogNameListsTheKnownNames) {
-  try {
-    MakeCatalogObject("teapot");
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("teapot"), std::string::npos) << message;
-    for (const std::string& name : CatalogObjectNames()) {
-      EXPECT_NE(message.find(name), std::string::npos) << message;
-    }
-  }
+  std::vector<std::string> parts = CatalogObjectNames();
+  parts.insert(parts.begin(), "teapot");
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([] { MakeCatalogObject("teapot"); }, parts));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -502,16 +498,15 @@ TEST_F(ObjectModelFilesTest, LoadsEachObjectOfAFileAsAPart) {
 TEST_F(ObjectModelFilesTest, MissingFileErrorNamesThePath) {
   const std::string path = (dir_ / "no_such_mesh.obj").string();
   for (const bool parts : {false, true}) {
-    try {
-      if (parts) {
-        LoadTriangleMeshParts(path);
-      } else {
-        LoadTriangleMesh(path);
-      }
-      FAIL() << "no exception";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-    }
+    EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>(
+        [&] {
+          if (parts) {
+            LoadTriangleMeshParts(path);
+          } else {
+            LoadTriangleMesh(path);
+          }
+        },
+        {path}));
   }
 }
 
@@ -526,12 +521,7 @@ TEST_F(ObjectModelFilesTest, DegenerateFilesGiveErrorsNamingThePath) {
   for (const auto& [name, text] : files) {
     SCOPED_TRACE(name);
     const std::string path = Write(name, text);
-    try {
-      LoadTriangleMesh(path);
-      FAIL() << "no exception";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-    }
+    EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>([&] { LoadTriangleMesh(path); }, {path}));
     EXPECT_THROW(LoadTriangleMeshParts(path), std::runtime_error);
   }
   EXPECT_THROW(LoadTriangleMesh(Write("cube.obj", ObjBox({0, 0, 0}, {1, 1, 1}, 1)), 0.0),
@@ -614,14 +604,9 @@ TEST_F(ObjectModelFilesTest, MeshObjectFromConfig) {
   EXPECT_DOUBLE_EQ(with_parts.mass_kg, 0.3);
 
   config.collision_paths = {(dir_ / "missing_parts.obj").string()};
-  try {
-    MakeObjectModel(config);
-    FAIL() << "no exception";
-  } catch (const std::runtime_error& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("missing_parts.obj"), std::string::npos) << message;
-    EXPECT_NE(message.find("u_part"), std::string::npos) << message;
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>(
+      [&] { MakeObjectModel(config); },
+      {"missing_parts.obj", "u_part"}));
 }
 
 TEST(ObjectModelTest, InvalidConfigsNameTheFieldAndTheObject) {
@@ -667,14 +652,7 @@ TEST(ObjectModelTest, InvalidConfigsNameTheFieldAndTheObject) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.field);
-    try {
-      MakeObjectModel(c.config);
-      FAIL() << "no exception";
-    } catch (const std::invalid_argument& e) {
-      const std::string message = e.what();
-      EXPECT_NE(message.find(c.field), std::string::npos) << message;
-      EXPECT_NE(message.find("'thing'"), std::string::npos) << message;
-    }
+    EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { MakeObjectModel(c.config); }, {c.field, "'thing'"}));
   }
 }
 

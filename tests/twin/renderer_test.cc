@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
 #include "twin/egl_context.h"
 
 namespace vfas::twin {
@@ -19,6 +20,7 @@ using Eigen::AngleAxisd;
 using Eigen::Isometry3d;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
+using vfas::test::ThrowsWithMessage;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -480,12 +482,7 @@ TEST(ParseEglPlatformTest, ParsesNamesAndRejectsOthersNamingThem) {
   EXPECT_EQ(ParseEglPlatform("auto"), EglPlatform::kAuto);
   EXPECT_EQ(ParseEglPlatform("surfaceless"), EglPlatform::kSurfaceless);
   EXPECT_EQ(ParseEglPlatform("device"), EglPlatform::kDevice);
-  try {
-    ParseEglPlatform("surfacless");
-    FAIL() << "no exception";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("\"surfacless\""), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { ParseEglPlatform("surfacless"); }, {"\"surfacless\""}));
   EXPECT_THROW(ParseEglPlatform("Auto"), std::invalid_argument);
 }
 

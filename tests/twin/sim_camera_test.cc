@@ -7,12 +7,15 @@
 #include <gtest/gtest.h>
 
 #include "core/motion_field.h"
+#include "tests/support/expect_throw.h"
 #include "twin/bullet_conversions.h"
 #include "twin/object_model.h"
 #include "twin/twin_scene.h"
 
 namespace vfas::twin {
 namespace {
+
+using vfas::test::ThrowsWithMessage;
 
 TEST(DepthModelTest, CutsToRangeAndDropsOnlyGrazingPixels) {
   WristCameraConfig config;
@@ -109,12 +112,9 @@ TEST_F(WristCameraTest, DeliversFramesAtItsRate) {
 TEST_F(WristCameraTest, UnknownMountLinkIsAnError) {
   WristCameraConfig config;
   config.frame = "no_such_link";
-  try {
-    SimWristCamera camera(renderer_, scene_.world(), scene_.robot(), config, 1);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("no_such_link"), std::string::npos);
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
+      [&] { SimWristCamera camera(renderer_, scene_.world(), scene_.robot(), config, 1); },
+      {"no_such_link"}));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
 #include "tests/twin/panda_test_util.h"
 
 #include "tests/twin/panda_reference.h"
@@ -19,6 +20,7 @@ using Vector7d = Eigen::Matrix<double, 7, 1>;
 
 using test::NoTable;
 using test::PitchIk;
+using test::ThrowsWithMessage;
 const Vector7d kReady = test::kPandaReady;
 
 
@@ -127,24 +129,16 @@ TEST(SimRobotTest, RejectsBadCommandsAndStates) {
   EXPECT_THROW(robot.CommandJointVelocities(Eigen::VectorXd::Zero(3)), std::invalid_argument);
   Vector7d outside = kReady;
   outside[3] = 0.5;  // joint 4 must stay below -0.0698
-  try {
-    robot.ResetState(outside, 0.08);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("panda_joint4"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { robot.ResetState(outside, 0.08); }, {"panda_joint4"}));
   EXPECT_THROW(robot.gripper().Move(std::numeric_limits<double>::infinity(), 0.1), std::invalid_argument);
 }
 
 TEST(SimRobotTest, MissingUrdfIsAClearError) {
   RobotConfig config;
   config.urdf_path = "/nonexistent/robot.urdf";
-  try {
-    TwinScene scene({}, config, NoTable(), {});
-    FAIL() << "no throw";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.urdf"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>(
+      [&] { TwinScene scene({}, config, NoTable(), {}); },
+      {"/nonexistent/robot.urdf"}));
 }
 
 

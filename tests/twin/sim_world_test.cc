@@ -5,10 +5,13 @@
 
 #include "twin/bullet_conversions.h"
 
+#include "tests/support/expect_throw.h"
 #include "twin/object_model.h"
 
 namespace vfas::twin {
 namespace {
+
+using vfas::test::ThrowsWithMessage;
 
 TEST(SimWorldTest, EveryCatalogueObjectRestsStillOnTheTable) {
   SimWorld world({});
@@ -99,12 +102,7 @@ TEST(SimWorldTest, BadInputIsRejectedWithItsName) {
   cube.collision = {Shape::Box(Eigen::Vector3d::Constant(0.02), Eigen::Isometry3d::Identity())};
   Eigen::Isometry3d nan_pose = Eigen::Isometry3d::Identity();
   nan_pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
-  try {
-    world.AddObject("lost", cube, nan_pose);
-    FAIL() << "no throw";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("lost"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { world.AddObject("lost", cube, nan_pose); }, {"lost"}));
   world.AddObject("a", cube, Eigen::Isometry3d::Identity());
   EXPECT_THROW(world.AddObject("a", cube, Eigen::Isometry3d::Identity()), std::invalid_argument);
   PhysicsConfig bad;

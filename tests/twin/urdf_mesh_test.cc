@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/expect_throw.h"
 #include "twin/sim_robot.h"
 #include "twin/sim_world.h"
 
@@ -13,6 +14,7 @@ namespace vfas::twin {
 namespace {
 
 namespace fs = std::filesystem;
+using vfas::test::ThrowsWithMessage;
 
 // A cube of side 2 * h, as OBJ.
 void WriteCubeObj(const fs::path& path, double h) {
@@ -121,12 +123,7 @@ TEST(UrdfMeshTest, UnresolvablePackageIsAnErrorNamingIt) {
   config.q_initial = {0.0};
   config.finger_joints = {"f1", "f2"};
   config.acceleration_limits = {5.0};
-  try {
-    SimRobot robot(world, config);
-    FAIL() << "no throw";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("toy_description"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(ThrowsWithMessage<std::runtime_error>([&] { SimRobot robot(world, config); }, {"toy_description"}));
   fs::remove_all(dir);
 }
 
