@@ -221,13 +221,15 @@ TEST(EpisodeRunnerTest, AnAttemptThatTracksNothingRestartsFromANewProposal) {
 TEST(EpisodeRunnerTest, APreGraspOutOfReachRestartsFromANewProposal) {
   // the fast turntable's mug, seed 2: the mug stops where the pre-grasp of the grasp tracked on
   // it has no IK solution; the wrapper reports `unreachable` from 2.6 s on (without the new
-  // proposal the robot waits there until the episode times out)
+  // proposal the robot waits there until the episode times out). The penalty for the disc's
+  // clearance, off here, steers this episode's tracker to a grasp whose pre-grasp is reachable.
   const Scenario scenario = LoadScenario(kSource + "/scenarios/turntable_mug.yaml",
                                          {{"turntable.riders[0].radius_m", "0.10"},
                                           {"turntable.angular_acceleration_radps2", "4.0"},
                                           {"turntable.goal_deg", "[180.0, 360.0]"},
                                           {"turntable.angular_speed_radps", "1.5"},
                                           {"tracker.predictor", "motion_field"},
+                                          {"tracker.scene_penalty", "0"},
                                           {"seed", "2"}});
   EpisodeOptions options = Deterministic();
   options.latency = LatencyModel::Parse("fixed:40ms");
