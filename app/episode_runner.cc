@@ -409,15 +409,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   // candidates whose gripper would pass through the hand holding the object, reach into one of
   // the target's neighbours (the near world leaves the target out) or into the table or the
   // turntable's disc, lose
-  core::VfasTracker::CandidatePenalty penalty =
-      SumOfPenalties(ObjectClearancePenalty(collision_near, scenario.tracker.object_penalty, grasp.config.pregrasp_offset_m),
-                     SceneClearancePenalty(collision_near, scenario.tracker.scene_penalty, grasp.config.pregrasp_offset_m));
-  if (scene.human()) {
-    penalty = SumOfPenalties(
-        HumanClearancePenalty(collision, scenario.tracker.human_penalty, grasp.config.pregrasp_offset_m),
-        std::move(penalty));
-  }
-  tracker.SetCandidatePenalty(std::move(penalty));
+  tracker.SetCandidatePenalty(
+      LoopCandidatePenalty(wrappers, scenario.tracker, grasp.config.pregrasp_offset_m, scene.human() != nullptr));
 
   std::unique_ptr<EpisodeVideo> video;
   std::unique_ptr<twin::SimWristCamera> video_wrist;  // its own noise: the video never changes the run

@@ -216,6 +216,9 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   LoopWrappers wrappers(kinematics, scenario, latency);
   AddStaticScene(scenario, &wrappers.world(false));
   AddStaticScene(scenario, &wrappers.world(true));
+  // as in the twin: a grasp whose gripper reaches into the table or an obstacle loses (the live
+  // loop models no person and no other objects, so their penalties find nothing)
+  tracker.SetCandidatePenalty(LoopCandidatePenalty(wrappers, scenario.tracker, grasp.config.pregrasp_offset_m, false));
   GripperSelfFilter self_filter;
 
   const double control_dt = 1.0 / scenario.replan.planner.control_rate_hz;

@@ -126,6 +126,17 @@ core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidateP
   return [a = std::move(a), b = std::move(b)](const Eigen::Isometry3d& T) { return a(T) + b(T); };
 }
 
+core::VfasTracker::CandidatePenalty LoopCandidatePenalty(const LoopWrappers& wrappers, const TrackerSpec& tracker,
+                                                         double pregrasp_offset_m, bool with_human) {
+  const planner::CollisionWorld& near = wrappers.world(true);
+  core::VfasTracker::CandidatePenalty penalty =
+      SumOfPenalties(ObjectClearancePenalty(near, tracker.object_penalty, pregrasp_offset_m),
+                     SceneClearancePenalty(near, tracker.scene_penalty, pregrasp_offset_m));
+  if (!with_human) return penalty;
+  return SumOfPenalties(HumanClearancePenalty(wrappers.world(false), tracker.human_penalty, pregrasp_offset_m),
+                        std::move(penalty));
+}
+
 void ApproachFeedForward::Start(double time_s) {
   shift_m_.setZero();
   time_s_ = time_s;

@@ -91,6 +91,12 @@ core::VfasTracker::CandidatePenalty SceneClearancePenalty(const planner::Collisi
 /// Two of them: their sum.
 core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,
                                                    core::VfasTracker::CandidatePenalty b);
+/// A loop's candidate penalties, as the twin episode and the live loop set them: the objects'
+/// and the static scene's (the near world of `wrappers`, which leaves the target out) and, with
+/// a person (`with_human`), the human's (the far world's capsules), summed. `wrappers` must
+/// outlive the penalty.
+core::VfasTracker::CandidatePenalty LoopCandidatePenalty(const LoopWrappers& wrappers, const TrackerSpec& tracker,
+                                                         double pregrasp_offset_m, bool with_human);
 
 /// The motion predictor's feed-forward of the goal from the final approach on (the goal is the
 /// grasp the state machine last took from the tracker; Start again whenever it takes a new one):

@@ -1,6 +1,7 @@
 // app/loop_parts: the tracker's candidate penalties (HumanClearancePenalty, and the same
 // against the objects and the static scene), on a planner collision world with a human capsule,
-// objects and boxes placed at known distances from the gripper; the
+// objects and boxes placed at known distances from the gripper, and a loop's sum of them
+// (LoopCandidatePenalty); the
 // predictor's feed-forward of the final approach's goal (ApproachFeedForward).
 
 #include <span>
@@ -9,6 +10,8 @@
 #include <gtest/gtest.h>
 
 #include "app/loop_parts.h"
+#include "app/plan_runner.h"
+#include "app/scenario.h"
 #include "planner/collision_world.h"
 #include "planner/kinematics.h"
 
@@ -123,6 +126,33 @@ TEST_F(HumanClearancePenaltyTest, TheScenePenaltyScoresTheStaticBoxesOnly) {
   ClearancePenaltySpec off = spec;
   off.weight = 0.0;
   EXPECT_EQ(SceneClearancePenalty(world_, off, kPreGraspOffsetM)(T), 0.0);
+}
+
+TEST(LoopCandidatePenaltyTest, SumsTheObjectsAndTheSceneOfTheNearWorldAndThePersonOfTheFar) {
+  const Scenario scenario =
+      LoadScenarioFromString("objects:\n  - {name: can, model: can}\ntracker: {evaluator: geometric}\n", "p.yaml");
+  const planner::Kinematics kinematics(MakeKinematicsConfig(scenario));
+  LoopWrappers wrappers(kinematics, scenario, LatencyModel::Parse("fixed:40ms"));
+  const auto without_human = LoopCandidatePenalty(wrappers, scenario.tracker, kPreGraspOffsetM, false);
+  const auto with_human = LoopCandidatePenalty(wrappers, scenario.tracker, kPreGraspOffsetM, true);
+  const Eigen::Isometry3d T = Grasp();  // approaching along +x
+  EXPECT_EQ(without_human(T), 0.0);
+  EXPECT_EQ(with_human(T), 0.0);
+  // a wall 8.4 mm ahead of the finger envelope, in the near world: the scene's shortfall 0.16
+  planner::Box wall;
+  wall.size_m = {0.1, 1.0, 1.0};
+  wall.T_base_box = Eigen::Translation3d(T.translation() + Eigen::Vector3d(0.025 + 0.05, 0.0, 0.0));
+  wrappers.world(true).AddStaticBox(wall);
+  EXPECT_NEAR(without_human(T), 0.16, 1e-9);
+  // a person between the fingers, in the far world: only the penalty with a person sees it
+  const planner::Capsule hand{T.translation(), T.translation(), 0.01};
+  wrappers.world(false).SetHumanCapsules(std::span(&hand, 1));
+  EXPECT_NEAR(without_human(T), 0.16, 1e-9);
+  EXPECT_NEAR(with_human(T), 1.0 + 0.16, 1e-9);
+  // a neighbour object 8.4 mm ahead too (the near world leaves the target out): both shortfalls
+  const Eigen::Vector3d p = T * Eigen::Vector3d(0.0, 0.0, 0.035);
+  wrappers.world(true).SetObject(3, planner::Capsule{p, p, 0.01});
+  EXPECT_NEAR(without_human(T), 0.16 + 0.16, 1e-9);
 }
 
 TEST(ApproachFeedForwardTest, TheGoalMovesWithTheEstimateAndStopsWithIt) {
