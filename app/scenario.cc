@@ -493,7 +493,8 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
                             "predictor", "predictor_lead_s", "predictor_acceleration_mps2",
                             "predictor_measurement_m", "predictor_velocity_smoothing_s", "num_draws", "translation_range_m",
                             "pitch_range_deg", "yaw_range_deg", "growth_factor", "max_scale",
-                            "good_score", "noise_copies", "noise_stddev_m", "points_per_crop",
+                            "good_score", "noise_copies", "noise_stddev_m", "k_translation_per_m",
+                            "k_rotation_per_rad", "k_spread", "points_per_crop",
                             "loop_period_s", "max_depth_samples", "motion_radius_m",
                             "filter_min_cutoff_hz", "filter_beta", "human_penalty",
                             "human_grasp_clearance_m", "human_pregrasp_clearance_m", "object_penalty",
@@ -582,6 +583,11 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   if (const auto v = map.Find("good_score")) c.sampler.good_score = v->AsDouble(Interval::Closed(-10.0, 1.0));
   if (const auto v = map.Find("noise_copies")) c.scoring.noise_copies = v->AsInt(Interval::Closed(1, 64));
   if (const auto v = map.Find("noise_stddev_m")) c.scoring.noise_stddev_m = v->AsDouble(Interval::Closed(0.0, 0.05));
+  if (const auto v = map.Find("k_translation_per_m")) {
+    c.scoring.k_translation_per_m = v->AsDouble(Interval::Closed(0.0, 100.0));
+  }
+  if (const auto v = map.Find("k_rotation_per_rad")) c.scoring.k_rotation_per_rad = v->AsDouble(Interval::Closed(0.0, 100.0));
+  if (const auto v = map.Find("k_spread")) c.scoring.k_spread = v->AsDouble(Interval::Closed(0.0, 100.0));
   if (const auto v = map.Find("points_per_crop")) c.crop.points_per_crop = v->AsInt(Interval::Closed(16, 100000));
   if (const auto v = map.Find("loop_period_s")) c.loop_period_s = v->AsDouble(Interval::OpenClosed(0.0, 1.0));
   if (const auto v = map.Find("max_depth_samples")) {

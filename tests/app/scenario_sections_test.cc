@@ -69,6 +69,21 @@ TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
               "out of range (0, 0.5]");
 }
 
+TEST(ScenarioSectionsTest, TheScoresWeightsAreTrackerKeys) {
+  const Scenario defaults = LoadScenarioFromString(kCan + "tracker: {evaluator: geometric}\n", "d.yaml");
+  const core::GraspScoringConfig& d = defaults.tracker.config.scoring;
+  EXPECT_DOUBLE_EQ(d.k_translation_per_m, 2.0);  // the paper's release
+  EXPECT_DOUBLE_EQ(d.k_rotation_per_rad, 0.1);
+  EXPECT_DOUBLE_EQ(d.k_spread, 0.6);
+  const Scenario set = LoadScenarioFromString(
+      kCan + "tracker: {evaluator: geometric, k_translation_per_m: 1, k_rotation_per_rad: 0.5, k_spread: 1.2}\n", "s.yaml");
+  const core::GraspScoringConfig& c = set.tracker.config.scoring;
+  EXPECT_DOUBLE_EQ(c.k_translation_per_m, 1.0);
+  EXPECT_DOUBLE_EQ(c.k_rotation_per_rad, 0.5);
+  EXPECT_DOUBLE_EQ(c.k_spread, 1.2);
+  ExpectError(kCan + "tracker: {evaluator: geometric, k_spread: -0.1}\n", "tracker.k_spread", "out of range [0, 100]");
+}
+
 TEST(ScenarioSectionsTest, TurntableSeedsDifferAcrossScenarioSeeds) {
   const Scenario a = LoadScenarioFromString(kCan + "seed: 1\nturntable: {}\n", "a.yaml");
   const Scenario b = LoadScenarioFromString(kCan + "seed: 2\nturntable: {}\n", "b.yaml");
