@@ -14,12 +14,14 @@
 #include <opencv2/videoio.hpp>
 
 #include "app/scenario.h"
+#include "tests/app/scenario_errors.h"
 #include "tests/support/expect_throw.h"
 
 namespace vfas::app {
 namespace {
 
 namespace fs = std::filesystem;
+using vfas::test::ExpectScenarioError;
 using vfas::test::ThrowsWithMessage;
 
 const std::string kSource = VFAS_SOURCE_DIR;
@@ -344,10 +346,6 @@ TEST(EpisodeRunnerTest, EveryShippedScenarioLoadsForRun) {
 }
 
 // Bad input names what is wrong.
-void ExpectScenarioError(const std::string& yaml, const std::string& needle) {
-  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>([&] { LoadScenarioFromString(yaml, "bad.yaml"); }, {needle}))
-      << "for:\n" << yaml;
-}
 
 TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
   ExpectScenarioError("method: blind\n", "unknown method 'blind' (known: vfas, open_loop)");

@@ -5,18 +5,16 @@
 
 #include "app/plan_runner.h"
 #include "app/scenario.h"
-#include "tests/support/expect_throw.h"
+#include "tests/app/scenario_errors.h"
 
 namespace vfas::app {
 namespace {
 
-using vfas::test::ThrowsWithMessage;
-
 const std::string kScenarios = std::string(VFAS_SOURCE_DIR) + "/scenarios/";
 
-void ExpectError(const std::string& yaml, const std::string& where, const std::string& what) {
-  EXPECT_TRUE(ThrowsWithMessage<ScenarioError>([&] { LoadScenarioFromString(yaml, "t.yaml"); }, {where, what}))
-      << "for:\n" << yaml;
+// `yaml` fails to load, naming `where` and `what`
+void ExpectError(const std::string& yaml, std::string_view where, std::string_view what) {
+  vfas::test::ExpectScenarioError(yaml, {where, what});
 }
 
 const std::string kCan = "objects:\n  - {name: can, model: can}\n";
