@@ -217,7 +217,9 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   AddStaticScene(scenario, &wrappers.world(false));
   AddStaticScene(scenario, &wrappers.world(true));
   // as in the twin: a grasp whose gripper reaches into the table or an obstacle loses (the live
-  // loop models no person and no other objects, so their penalties find nothing)
+  // loop models no person and no other objects, so their penalties find nothing). The tracker
+  // thread's clearance queries only read the worlds' boxes and the tool's capsules, which
+  // nothing changes from here on, while the control loop's checks write their own scratch.
   tracker.SetCandidatePenalty(LoopCandidatePenalty(wrappers, scenario.tracker, grasp.config.pregrasp_offset_m, false));
   GripperSelfFilter self_filter;
 
