@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <random>
 #include <string>
 #include <vector>
@@ -141,6 +142,23 @@ void ScoreCandidates(benchmark::State& state, const core::VfasTracker::Candidate
       penalised / (static_cast<double>(candidates.size()) * static_cast<double>(state.iterations()));
 }
 
+// One Step's 49 candidates (3 x 16 draws + the seed) around the orientation R and the point p:
+// each turned by up to ±0.06 rad about the base x and y axes and moved by up to ±6 cm per axis
+// (uniform; deterministic for `seed`).
+std::vector<Eigen::Isometry3d> CandidatesAround(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.06, 0.06);
+  std::vector<Eigen::Isometry3d> candidates;
+  for (int n = 0; n < 49; ++n) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = (Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitY()))
+                     .toRotationMatrix() * R;
+    T.translation() = p + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    candidates.push_back(T);
+  }
+  return candidates;
+}
+
 // The tracker's candidate penalty near a person (app::HumanClearancePenalty: the gripper at
 // the grasp, halfway back and at the pre-grasp against the hand and arm, no IK) for one
 // Step's candidates at the largest sampling region (3 x 16 draws + the seed = 49), around the
@@ -151,17 +169,7 @@ void BM_HumanClearancePenalty_49Candidates(benchmark::State& state) {
   const auto penalty = app::HumanClearancePenalty(world, app::TrackerSpec{}.human_penalty, 0.08);
   const Eigen::Isometry3d T_tcp = Panda().ForwardKinematics(Ready());
   const Eigen::Vector3d p_bottle = T_tcp.translation() + Eigen::Vector3d(0.25, 0.0, -0.10);
-  std::mt19937_64 rng(4);
-  std::uniform_real_distribution<double> u(-0.06, 0.06);
-  std::vector<Eigen::Isometry3d> candidates;
-  for (int n = 0; n < 49; ++n) {
-    Eigen::Isometry3d T = T_tcp;
-    T.linear() = (Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitY()))
-                     .toRotationMatrix() * T.linear();
-    T.translation() = p_bottle + Eigen::Vector3d(u(rng), u(rng), u(rng));
-    candidates.push_back(T);
-  }
-  ScoreCandidates(state, penalty, candidates);
+  ScoreCandidates(state, penalty, CandidatesAround(T_tcp.linear(), p_bottle, 4));
 }
 BENCHMARK(BM_HumanClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
 
@@ -179,18 +187,8 @@ void BM_ObjectClearancePenalty_49Candidates(benchmark::State& state) {
     world.SetObject(k + 1, box);
   }
   const auto penalty = app::ObjectClearancePenalty(world, app::TrackerSpec{}.object_penalty, 0.08);
-  std::mt19937_64 rng(4);
-  std::uniform_real_distribution<double> u(-0.06, 0.06);
-  std::vector<Eigen::Isometry3d> candidates;
-  for (int n = 0; n < 49; ++n) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = (Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))  // straight down
-                     .toRotationMatrix();
-    T.translation() = can + Eigen::Vector3d(0.0, 0.0, 0.04) + Eigen::Vector3d(u(rng), u(rng), u(rng));
-    candidates.push_back(T);
-  }
-  ScoreCandidates(state, penalty, candidates);
+  const Eigen::Matrix3d down = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  ScoreCandidates(state, penalty, CandidatesAround(down, can + Eigen::Vector3d(0.0, 0.0, 0.04), 4));
 }
 BENCHMARK(BM_ObjectClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
 
@@ -213,18 +211,9 @@ void BM_SceneClearancePenalty_49Candidates_Turntable(benchmark::State& state) {
   world.AddStaticBox(base);
   const auto penalty = app::SceneClearancePenalty(world, app::TrackerSpec{}.scene_penalty, 0.08);
   const Eigen::Vector3d rim(0.44, -0.14, 0.09);  // a bowl's rim 4 cm above the disc
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> u(-0.06, 0.06);
-  std::vector<Eigen::Isometry3d> candidates;
-  for (int n = 0; n < 49; ++n) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = (Eigen::AngleAxisd(u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(0.4 + u(rng), Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))  // down, tilted 23° outwards
-                     .toRotationMatrix();
-    T.translation() = rim + Eigen::Vector3d(u(rng), u(rng), u(rng));
-    candidates.push_back(T);
-  }
-  ScoreCandidates(state, penalty, candidates);
+  const Eigen::Matrix3d tilted =  // down, tilted 23° outwards
+      (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  ScoreCandidates(state, penalty, CandidatesAround(tilted, rim, 5));
 }
 BENCHMARK(BM_SceneClearancePenalty_49Candidates_Turntable)->Unit(benchmark::kMicrosecond);
 
