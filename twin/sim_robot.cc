@@ -34,6 +34,8 @@ constexpr double kFingerStallSpeedMps = 0.002;
 constexpr double kGraspSettleS = 0.05;
 constexpr double kClosedWidthM = 0.003;  // fingers this close are closed on nothing (they stop ~1.5 mm apart)
 constexpr double kFingerSpeedFilterS = 0.02;
+// A finger this near another body touches it (Bullet contact distance), m.
+constexpr double kFingerContactDistanceM = 0.001;
 constexpr double kFingerFriction = 1.2;
 // Torsional friction of a finger pad, m. Bullet combines it as this times the other body's
 // friction (plus the reverse) into the torque about the contact normal per newton of normal
@@ -479,6 +481,7 @@ void SimRobot::ResetState(const Eigen::VectorXd& q, double gripper_width_m) {
   gripper_.target_width_m_ = gripper_width_m;
   gripper_.stalled_s_ = 0.0;
   gripper_.latched_ = false;
+  gripper_.squeezing_ = false;
   // a teleport: move the colliders too (a physics step does that itself)
   btAlignedObjectArray<btQuaternion> world_to_local;
   btAlignedObjectArray<btVector3> local_origin;
@@ -549,10 +552,18 @@ void SimRobot::BeforeStep(double /*t_s*/, double dt_s) {
   const double kp = std::min(1.0, dt_s / kServoTimeConstantS);
   for (auto& j : joints_) {
     if (j->mode == Joint::Mode::kForce) {
-      // push at the commanded speed with at most the commanded force
       j->motor->setPositionTarget(0.0, 0.0);
       j->motor->setVelocityTarget(j->qd_target, 1.0);
-      j->motor->setMaxAppliedImpulse(j->force * dt_s);
+      if (gripper_.squeezing_) {
+        // both fingers blocked by something: press with exactly the commanded force. A
+        // velocity motor pushing into a contact settles where the contact's penetration
+        // recovery balances it, not at its force limit (~15 N whatever the command).
+        j->motor->setMaxAppliedImpulse(0.0);
+        multibody_->addJointTorque(j->link, -j->force);
+      } else {
+        // close at the commanded speed with at most the commanded force
+        j->motor->setMaxAppliedImpulse(j->force * dt_s);
+      }
       continue;
     }
     j->AdvanceReference(dt_s);
@@ -571,6 +582,7 @@ void SimRobot::AfterStep(double /*t_s*/) {
   const double alpha = dt / (kFingerSpeedFilterS + dt);
   gripper_.filtered_speed_mps_ += alpha * (speed - gripper_.filtered_speed_mps_);
   if (gripper_.mode_ == SimGripper::Mode::kGrasp) {
+    gripper_.squeezing_ = FingersBlocked();
     // stopped by an object, or closed on nothing: fingers pressed against each other jitter
     // faster than the stall speed, but they have nowhere left to go
     const bool stopped = std::abs(gripper_.filtered_speed_mps_) < kFingerStallSpeedMps || FingerWidth() < kClosedWidthM;
@@ -615,6 +627,23 @@ double SimRobot::FingerWidth() const {
   return multibody_->getJointPos(fingers_[0]->link) + multibody_->getJointPos(fingers_[1]->link);
 }
 
+bool SimRobot::FingerTouchesSomethingElse(int finger) const {
+  for (const ContactPoint& c : world_.Contacts(finger_colliders_[finger], nullptr, kFingerContactDistanceM)) {
+    if (!collider_links_.count(c.b)) return true;
+  }
+  return false;
+}
+
+bool SimRobot::FingersBlocked() const {
+  // no faster than the commanded closing speed (a finger sliding off an object is not
+  // blocked), and both fingers on something other than the robot
+  const double limit = gripper_.speed_mps_ + kFingerStallSpeedMps;
+  for (const Joint* f : fingers_) {
+    if (std::abs(multibody_->getJointVel(f->link)) > 0.5 * limit) return false;
+  }
+  return FingerTouchesSomethingElse(0) && FingerTouchesSomethingElse(1);
+}
+
 void SimRobot::SetFingerTargets(double width_m) {
   for (Joint* f : fingers_) {
     f->mode = Joint::Mode::kPosition;
@@ -645,6 +674,7 @@ void SimGripper::Move(double width_m, double speed_mps) {
   speed_mps_ = std::clamp(speed_mps, 1e-3, kMaxSpeedMps);
   stalled_s_ = 0.0;
   latched_ = false;
+  squeezing_ = false;
   robot_->SetFingerTargets(target_width_m_);
 }
 
@@ -658,6 +688,7 @@ void SimGripper::Grasp(double speed_mps, double force_n) {
   force_n_ = std::clamp(force_n, 0.0, kMaxForceN);
   stalled_s_ = 0.0;
   latched_ = false;
+  squeezing_ = false;
   for (SimRobot::Joint* f : robot_->fingers_) {
     f->mode = SimRobot::Joint::Mode::kForce;
     f->qd_target = -0.5 * speed_mps_;
@@ -676,13 +707,7 @@ core::GripperState SimGripper::ReadState() const {
   if ((s.is_moving && !latched_) || s.width_m < kClosedWidthM) return s;
   // grasped: both fingers stopped on something other than the robot (as a Franka Hand reports a
   // grasp when its fingers stop short of closing: it cannot tell an object from a hand)
-  const auto touching = [&](int finger) {
-    for (const ContactPoint& c : robot_->world_.Contacts(robot_->finger_colliders_[finger], nullptr, 0.001)) {
-      if (!robot_->collider_links_.count(c.b)) return true;
-    }
-    return false;
-  };
-  s.is_grasped = touching(0) && touching(1);
+  s.is_grasped = robot_->FingerTouchesSomethingElse(0) && robot_->FingerTouchesSomethingElse(1);
   return s;
 }
 

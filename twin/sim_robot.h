@@ -62,6 +62,9 @@ class SimGripper final : public core::GripperPort {
   // moving or not (an object turning in the fingers), as a Franka Hand's is_grasped stays true
   // while the width is within the grasp command's epsilon band
   bool latched_ = false;
+  // both fingers are blocked (SimRobot::FingersBlocked, updated every step while grasping):
+  // they press with force_n_ instead of closing at speed_mps_
+  bool squeezing_ = false;
 };
 
 /// The arm + gripper in the twin. Implements core::RobotPort for the arm joints.
@@ -127,6 +130,11 @@ class SimRobot final : public core::RobotPort, public PhysicsListener {
   void SetFingerTargets(double width_m);
   /// Distance between the fingers (the sum of their joint positions), m.
   double FingerWidth() const;
+  /// Whether finger `finger` (0 or 1) touches a body that is not part of the robot.
+  bool FingerTouchesSomethingElse(int finger) const;
+  /// Both fingers touch something other than the robot and neither moves faster than the
+  /// grasp's closing speed: the grasp presses instead of closing.
+  bool FingersBlocked() const;
 
   SimWorld& world_;
   Eigen::Isometry3d T_world_base_;

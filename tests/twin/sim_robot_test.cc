@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <BulletDynamics/Dynamics/btRigidBody.h>
 #include <gtest/gtest.h>
 
 #include "tests/support/expect_throw.h"
@@ -198,6 +199,51 @@ TEST(SimRobotTest, GripperClosesOnABoxHoldsItThroughALiftAndDropsItWhenOpened) {
   world.StepFor(1.0);
   EXPECT_LT(object.T_world_object().translation().z(), z_rest + 0.02);
   EXPECT_FALSE(robot.gripper().ReadState().is_grasped);
+}
+
+TEST(SimRobotTest, AGraspPressesWithTheCommandedForce) {
+  // a Franka Hand's grasp closes at its speed until the fingers are blocked and then presses
+  // with its force: each pad's normal force on a box held between them is the command, and the
+  // box's weight and friction do not change that (a velocity motor pushing into the contact
+  // settled at ~15 N whatever the command)
+  TwinScene kinematics({}, {}, NoTable(), {});
+  kinematics.robot().ResetState(kReady, 0.08);
+  const Eigen::Isometry3d T_tcp = kinematics.robot().T_world_link("panda_hand_tcp");
+  const Eigen::Vector3d half(0.02, 0.025, 0.03);
+  const Eigen::Vector3d y_closing = T_tcp.linear().col(1);
+  Eigen::Isometry3d T_world_box = Eigen::Isometry3d::Identity();
+  T_world_box.linear().col(2) = Eigen::Vector3d::UnitZ();
+  T_world_box.linear().col(1) = Eigen::Vector3d(y_closing.x(), y_closing.y(), 0).normalized();
+  T_world_box.linear().col(0) = T_world_box.linear().col(1).cross(Eigen::Vector3d::UnitZ());
+  T_world_box.translation() = T_tcp.translation() + Eigen::Vector3d(0, 0, 0.01);
+  TableConfig pedestal;
+  pedestal.size_m = {0.12, 0.12, 0.05};
+  pedestal.top_center_m = T_world_box.translation() - Eigen::Vector3d(0, 0, half.z());
+  ObjectModel box;
+  box.name = "box";
+  box.collision = {Shape::Box(half, Eigen::Isometry3d::Identity())};
+  box.visual = box.collision;
+  box.mass_kg = 0.3;
+  box.friction = 0.8;
+
+  for (const double force_n : {20.0, 40.0, 70.0}) {
+    TwinScene scene({}, {}, pedestal, {});
+    SimWorld& world = scene.world();
+    SimRobot& robot = scene.robot();
+    SimObject& object = world.AddObject("box", box, T_world_box);
+    world.StepFor(0.5);
+    robot.gripper().Grasp(0.1, force_n);
+    world.StepFor(0.8);
+    ASSERT_TRUE(robot.gripper().ReadState().is_grasped) << force_n << " N";
+    for (int finger = 0; finger < 2; ++finger) {
+      double impulse_ns = 0.0;
+      for (const ContactPoint& c : world.Contacts(robot.finger_collider(finger), object.body(), 0.001)) {
+        impulse_ns += c.impulse_ns;
+      }
+      EXPECT_NEAR(impulse_ns / world.time_step_s(), force_n, 0.1 * force_n) << "finger " << finger;
+    }
+    EXPECT_NEAR(robot.gripper().ReadState().width_m, 2.0 * half.y(), 2e-3) << force_n << " N";
+  }
 }
 
 TEST(SimRobotTest, FingerPadsHoldABottleGraspedOffItsCentreLevel) {
