@@ -39,6 +39,9 @@ class SimRobot;
 class SimGripper final : public core::GripperPort {
  public:
   void Move(double width_m, double speed_mps) override;
+  /// Closes at `speed_mps` (the fingers' relative speed) pushing with at most `force_n`; once
+  /// both fingers are blocked by something other than the robot it presses with exactly
+  /// `force_n` (each pad's normal force on a held object), as a Franka Hand's grasp does.
   void Grasp(double speed_mps, double force_n) override;
   core::GripperState ReadState() const override;
 

@@ -40,6 +40,34 @@ double RotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return Eigen::AngleAxisd(a.rotation().transpose() * b.rotation()).angle();
 }
 
+// a 4 x 5 x 6 cm box, its 5 cm across the fingers of a hand at T_tcp, its centre 1 cm above the
+// TCP (the finger pads span the 4.5 cm above it), on a small pedestal
+struct BoxOnAPedestal {
+  Eigen::Vector3d half;
+  TableConfig pedestal;
+  ObjectModel box;
+  Eigen::Isometry3d T_world_box;
+};
+
+BoxOnAPedestal BoxBetweenTheFingers(const Eigen::Isometry3d& T_tcp) {
+  BoxOnAPedestal s;
+  s.half = {0.02, 0.025, 0.03};
+  const Eigen::Vector3d y_closing = T_tcp.linear().col(1);
+  s.T_world_box = Eigen::Isometry3d::Identity();
+  s.T_world_box.linear().col(2) = Eigen::Vector3d::UnitZ();
+  s.T_world_box.linear().col(1) = Eigen::Vector3d(y_closing.x(), y_closing.y(), 0).normalized();
+  s.T_world_box.linear().col(0) = s.T_world_box.linear().col(1).cross(Eigen::Vector3d::UnitZ());
+  s.T_world_box.translation() = T_tcp.translation() + Eigen::Vector3d(0, 0, 0.01);
+  s.pedestal.size_m = {0.12, 0.12, 0.05};
+  s.pedestal.top_center_m = s.T_world_box.translation() - Eigen::Vector3d(0, 0, s.half.z());
+  s.box.name = "box";
+  s.box.collision = {Shape::Box(s.half, Eigen::Isometry3d::Identity())};
+  s.box.visual = s.box.collision;
+  s.box.mass_kg = 0.3;
+  s.box.friction = 0.8;
+  return s;
+}
+
 TEST(SimRobotTest, ForwardKinematicsMatchesThePublishedChain) {
   TwinScene scene({}, {}, NoTable(), {});
   SimRobot& robot = scene.robot();
@@ -149,26 +177,7 @@ TEST(SimRobotTest, GripperClosesOnABoxHoldsItThroughALiftAndDropsItWhenOpened) {
   kinematics.robot().ResetState(kReady, 0.08);
   const Eigen::Isometry3d T_tcp = kinematics.robot().T_world_link("panda_hand_tcp");
 
-  // a 4 x 5 x 6 cm box, its 5 cm across the fingers, its centre 1 cm above the TCP (the finger
-  // pads span the 4.5 cm above it), on a small pedestal
-  const Eigen::Vector3d half(0.02, 0.025, 0.03);
-  const Eigen::Vector3d p_world_box = T_tcp.translation() + Eigen::Vector3d(0, 0, 0.01);
-  TableConfig pedestal;
-  pedestal.size_m = {0.12, 0.12, 0.05};
-  pedestal.top_center_m = p_world_box - Eigen::Vector3d(0, 0, half.z());
-  ObjectModel box;
-  box.name = "box";
-  box.collision = {Shape::Box(half, Eigen::Isometry3d::Identity())};
-  box.visual = box.collision;
-  box.mass_kg = 0.3;
-  box.friction = 0.8;
-  Eigen::Isometry3d T_world_box = Eigen::Isometry3d::Identity();
-  const Eigen::Vector3d y_closing = T_tcp.linear().col(1);
-  T_world_box.linear().col(2) = Eigen::Vector3d::UnitZ();
-  T_world_box.linear().col(1) = Eigen::Vector3d(y_closing.x(), y_closing.y(), 0).normalized();
-  T_world_box.linear().col(0) = T_world_box.linear().col(1).cross(Eigen::Vector3d::UnitZ());
-  T_world_box.translation() = p_world_box;
-
+  const auto [half, pedestal, box, T_world_box] = BoxBetweenTheFingers(T_tcp);
   TwinScene scene({}, {}, pedestal, {});
   SimWorld& world = scene.world();
   SimRobot& robot = scene.robot();
@@ -209,22 +218,7 @@ TEST(SimRobotTest, AGraspPressesWithTheCommandedForce) {
   TwinScene kinematics({}, {}, NoTable(), {});
   kinematics.robot().ResetState(kReady, 0.08);
   const Eigen::Isometry3d T_tcp = kinematics.robot().T_world_link("panda_hand_tcp");
-  const Eigen::Vector3d half(0.02, 0.025, 0.03);
-  const Eigen::Vector3d y_closing = T_tcp.linear().col(1);
-  Eigen::Isometry3d T_world_box = Eigen::Isometry3d::Identity();
-  T_world_box.linear().col(2) = Eigen::Vector3d::UnitZ();
-  T_world_box.linear().col(1) = Eigen::Vector3d(y_closing.x(), y_closing.y(), 0).normalized();
-  T_world_box.linear().col(0) = T_world_box.linear().col(1).cross(Eigen::Vector3d::UnitZ());
-  T_world_box.translation() = T_tcp.translation() + Eigen::Vector3d(0, 0, 0.01);
-  TableConfig pedestal;
-  pedestal.size_m = {0.12, 0.12, 0.05};
-  pedestal.top_center_m = T_world_box.translation() - Eigen::Vector3d(0, 0, half.z());
-  ObjectModel box;
-  box.name = "box";
-  box.collision = {Shape::Box(half, Eigen::Isometry3d::Identity())};
-  box.visual = box.collision;
-  box.mass_kg = 0.3;
-  box.friction = 0.8;
+  const auto [half, pedestal, box, T_world_box] = BoxBetweenTheFingers(T_tcp);
 
   for (const double force_n : {20.0, 40.0, 70.0}) {
     TwinScene scene({}, {}, pedestal, {});
