@@ -53,6 +53,7 @@ std::unique_ptr<humansim::HumanSim> MakeHuman(const Scenario& scenario, twin::Si
   config.hand = plan.hand;
   config.hand.grip_stiffness_npm = scenario.human->grip_stiffness_npm;
   config.hand.grip_damping_nspm = scenario.human->grip_damping_nspm;
+  config.withdraw.collides_with_object = scenario.human->withdraw_collides;
   return std::make_unique<humansim::HumanSim>(world, robot, object, config, plan.grip, plan.Trajectory());
 }
 

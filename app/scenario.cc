@@ -413,7 +413,7 @@ TurntableSpec ReadTurntable(const YamlValue& value, std::vector<twin::ObjectConf
 
 HumanSpec ReadHuman(const YamlValue& value, const std::vector<twin::ObjectConfig>& objects) {
   const YamlMap map(value, {"participant", "object", "toward_human", "grip_stiffness_npm", "grip_damping_nspm",
-                            "grip_rigid"});
+                            "grip_rigid", "withdraw_collides"});
   HumanSpec spec;
   if (const auto v = map.Find("participant")) {
     spec.participant = v->AsString();
@@ -439,6 +439,7 @@ HumanSpec ReadHuman(const YamlValue& value, const std::vector<twin::ObjectConfig
   if (stiffness) spec.grip_stiffness_npm = stiffness->AsDouble(Interval::OpenClosed(0.0, 1e5));
   if (rigid) spec.grip_stiffness_npm = std::numeric_limits<double>::infinity();
   if (const auto v = map.Find("grip_damping_nspm")) spec.grip_damping_nspm = v->AsDouble(Interval::Closed(0.0, 1e4));
+  if (const auto v = map.Find("withdraw_collides")) spec.withdraw_collides = v->AsBool();
   return spec;
 }
 

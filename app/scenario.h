@@ -13,6 +13,7 @@
 #include "core/seed_proposer.h"
 #include "core/vfas_tracker.h"
 #include "humansim/human_hand.h"
+#include "humansim/human_sim.h"
 #include "humansim/judge.h"
 #include "humansim/turntable.h"
 #include "hw/live_backend.h"
@@ -72,6 +73,9 @@ struct HumanSpec {
   /// (infinity: rigid, `grip_rigid: true` in YAML) and damping of the grip.
   double grip_stiffness_npm = humansim::HumanHandConfig{}.grip_stiffness_npm;
   double grip_damping_nspm = humansim::HumanHandConfig{}.grip_damping_nspm;
+  /// Whether the hand, withdrawing after it lets go, collides with the object
+  /// (humansim::WithdrawConfig::collides_with_object; HandoverSim's release: no).
+  bool withdraw_collides = humansim::WithdrawConfig{}.collides_with_object;
 };
 
 /// Who the judge watches and how.

@@ -595,12 +595,13 @@ void HumanHand::UpdateGripRest() {
   for (int axis = 0; axis < 3; ++axis) grip_spring_->setEquilibriumPoint(axis, rest_m[axis]);
 }
 
-void HumanHand::Release() {
+void HumanHand::Release(AfterRelease after) {
   if (!held_) return;
   world_.bullet().removeConstraint(grip_constraint_.get());
   grip_constraint_.reset();
   grip_spring_ = nullptr;
   CollideWithReleased(/*all=*/true);  // a body from an earlier release
+  collide_with_released_ = after == AfterRelease::kCollideOnceApart;
   released_ = held_;
   for (auto& body : bodies_) ignoring_released_.push_back(body->rigid.get());
   held_ = nullptr;
@@ -608,7 +609,7 @@ void HumanHand::Release() {
 }
 
 void HumanHand::CollideWithReleased(bool all) {
-  if (!released_) return;
+  if (!released_ || (!all && !collide_with_released_)) return;
   // an overlap shallower than this is a resting contact, which the solver handles gently
   constexpr double kOverlapM = 5e-4;
   const btRigidBody* object = released_->body();

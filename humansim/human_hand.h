@@ -155,13 +155,22 @@ class HumanHand final {
   /// std::logic_error when the hand holds something already, std::invalid_argument on a
   /// non-finite grip.
   void Grasp(twin::SimObject& object, const Grip& grip);
-  /// Lets go: removes the constraint and lets the object collide with the hand again: at
-  /// once with every body of the hand clear of it, and with each body that overlaps it (a
-  /// grip's posture only approximates the object's surface) once that body has come apart
-  /// from it (checked at every SetPose or Teleport), so that the solver does not throw the
-  /// object out of the opening hand to resolve an overlap the grip made. The object must
-  /// outlive that. Does nothing when the hand holds nothing.
-  void Release();
+  /// What the hand and an object it lets go of do afterwards (Release).
+  enum class AfterRelease {
+    /// Collide again: at once every body of the hand clear of the object, and each body that
+    /// overlaps it (a grip's posture only approximates the object's surface) once that body
+    /// has come apart from it (checked at every SetPose or Teleport), so that the solver does
+    /// not throw the object out of the opening hand to resolve an overlap the grip made.
+    kCollideOnceApart,
+    /// Never collide again, until the hand lets go once more: HandoverSim's release takes the
+    /// hand out of the object's collision filter, so a withdrawing hand (kinematic, unyielding,
+    /// where a person's is soft and feels the object) cannot shove it out of the robot's fingers.
+    kPassThrough,
+  };
+  /// Lets go: removes the constraint; the object and the hand then collide again or not as
+  /// `after` says. The object must outlive the bodies' ignoring it. Does nothing when the
+  /// hand holds nothing.
+  void Release(AfterRelease after = AfterRelease::kCollideOnceApart);
   bool is_holding() const { return held_ != nullptr; }
   /// Bodies of the hand that still ignore the object last released (see Release).
   int num_bodies_ignoring_released() const { return static_cast<int>(ignoring_released_.size()); }
@@ -193,7 +202,8 @@ class HumanHand final {
   // (hand pose, posture) -> body poses; `teleport` also zeroes the bodies' velocities
   void Place(bool teleport);
   void IgnoreHeld();  // the held object and the hand's bodies stop colliding
-  // re-enables collisions with the released object for the bodies apart from it (all: `all`)
+  // re-enables collisions with the released object for the bodies apart from it (all: `all`);
+  // only with `all` after AfterRelease::kPassThrough
   void CollideWithReleased(bool all);
   // the compliant grip's rest point, shifted so that the held object's weight does not sag it
   // (the person carries the weight; the spring is what yields to the robot)
@@ -214,6 +224,7 @@ class HumanHand final {
   twin::SimObject* held_ = nullptr;
   twin::SimObject* released_ = nullptr;      // the object let go of while bodies still ignore it
   std::vector<btRigidBody*> ignoring_released_;  // those bodies
+  bool collide_with_released_ = true;            // AfterRelease::kCollideOnceApart
   Eigen::Isometry3d T_hand_object_ = Eigen::Isometry3d::Identity();  // of the held object
   std::unique_ptr<btTypedConstraint> grip_constraint_;
   btGeneric6DofSpring2Constraint* grip_spring_ = nullptr;  // grip_constraint_ when compliant

@@ -123,7 +123,8 @@ void HumanSim::UpdateContacts(double dt_s) {
 
 void HumanSim::LetGo(double t_s) {
   release_time_s_ = t_s;
-  hand_.Release();
+  hand_.Release(config_.withdraw.collides_with_object ? HumanHand::AfterRelease::kCollideOnceApart
+                                                   : HumanHand::AfterRelease::kPassThrough);
   // withdraw from where the script had the hand, the tremor going on
   const double tau = t_s - start_time_s_;
   const Eigen::Isometry3d T_from = script_.T_world_hand_smooth(tau);

@@ -44,6 +44,13 @@ struct WithdrawConfig {
   double duration_s = 1.0;   ///< s (> 0)
   /// The fingers open from the grip to the relaxed posture over this time, s (> 0).
   double open_s = 0.3;
+  /// Whether the withdrawing hand collides with the object it let go of: each body of the
+  /// hand again once apart from it (HumanHand::AfterRelease::kCollideOnceApart), so a bowl
+  /// rests on the opening hand until it withdraws. false: HandoverSim's release, which takes
+  /// the hand out of the object's collision filter, so the kinematic hand (which shoves
+  /// whatever it meets, where a person's yields to an object the robot holds) cannot knock
+  /// the object out of the fingers, nor carry any of its weight once it has let go.
+  bool collides_with_object = true;
 };
 
 struct HumanSimConfig {
@@ -89,6 +96,7 @@ class HumanSim final : public twin::PhysicsListener {
   const HandoverContactState& contact_state() const { return contact_state_; }
   HumanHand& hand() { return hand_; }
   const HumanHand& hand() const { return hand_; }
+  const HumanSimConfig& config() const { return config_; }
   /// World time the script started, s.
   double start_time_s() const { return start_time_s_; }
   /// The hand's scripted pose (with tremor) at world time t: the script before the release,

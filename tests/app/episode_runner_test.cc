@@ -328,6 +328,11 @@ tracker: {predictor: motion_field, predictor_velocity_smoothing_s: 0.25}
   EXPECT_EQ(turntable.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kRaise);
   EXPECT_EQ(handover.method, EpisodeMethod::kVfas);
   EXPECT_EQ(handover.latency.kind, LatencyModel::Kind::kMeasured);
+  // the person's withdrawal: colliding with the object by default, HandoverSim's on request
+  EXPECT_TRUE(EpisodeScene(handover, 5.0, 1).human()->config().withdraw.collides_with_object);
+  Scenario handover_sim = handover;
+  handover_sim.human->withdraw_collides = false;
+  EXPECT_FALSE(EpisodeScene(handover_sim, 5.0, 1).human()->config().withdraw.collides_with_object);
 }
 
 TEST(EpisodeRunnerTest, EveryShippedScenarioLoadsForRun) {

@@ -30,6 +30,8 @@ TEST(ScenarioSectionsTest, BadSectionsNameLineAndKey) {
   ExpectError(kCan + "human: {object: can, grip_stiffness_npm: 0}\n", "human.grip_stiffness_npm", "out of range (0, 100000]");
   ExpectError(kCan + "human: {object: can, grip_rigid: true, grip_stiffness_npm: 500}\n", "human.grip_stiffness_npm",
               "a rigid grip (grip_rigid: true) takes no stiffness");
+  ExpectError(kCan + "human: {object: can, withdraw_collides: sometimes}\n", "human.withdraw_collides",
+              "expected true or false, got 'sometimes'");
   ExpectError(kCan + "tracker: {evaluator: geometric, human_penalty: -1}\n", "tracker.human_penalty", "out of range [0, 10]");
   ExpectError(kCan + "tracker: {object_pregrasp_clearance_m: 0}\n", "tracker.object_pregrasp_clearance_m", "out of range");
   ExpectError(kCan + "tracker: {evaluator: geometric, human_grasp_clearance_m: 0}\n", "tracker.human_grasp_clearance_m",
@@ -40,6 +42,7 @@ TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
   const Scenario defaults = LoadScenarioFromString(kCan + "human: {object: can}\ntracker: {evaluator: geometric}\n", "d.yaml");
   EXPECT_DOUBLE_EQ(defaults.human->grip_stiffness_npm, 1000.0);
   EXPECT_DOUBLE_EQ(defaults.human->grip_damping_nspm, 30.0);
+  EXPECT_TRUE(defaults.human->withdraw_collides);
   EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.weight, 1.0);
   EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.grasp_clearance_m, 0.01);
   EXPECT_DOUBLE_EQ(defaults.tracker.human_penalty.pregrasp_clearance_m, 0.04);
@@ -50,11 +53,12 @@ TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
   EXPECT_DOUBLE_EQ(defaults.tracker.scene_penalty.grasp_clearance_m, 0.01);
   EXPECT_DOUBLE_EQ(defaults.tracker.scene_penalty.pregrasp_clearance_m, 0.02);
   const Scenario rigid = LoadScenarioFromString(
-      kCan + "human: {object: can, grip_rigid: true, grip_damping_nspm: 5}\n"
+      kCan + "human: {object: can, grip_rigid: true, grip_damping_nspm: 5, withdraw_collides: false}\n"
              "tracker: {evaluator: geometric, human_penalty: 0, human_pregrasp_clearance_m: 0.06}\n",
       "r.yaml");
   EXPECT_TRUE(std::isinf(rigid.human->grip_stiffness_npm));
   EXPECT_DOUBLE_EQ(rigid.human->grip_damping_nspm, 5.0);
+  EXPECT_FALSE(rigid.human->withdraw_collides) << "HandoverSim's release";
   EXPECT_DOUBLE_EQ(rigid.tracker.human_penalty.weight, 0.0);
   EXPECT_DOUBLE_EQ(rigid.tracker.human_penalty.pregrasp_clearance_m, 0.06);
   const Scenario scene = LoadScenarioFromString(

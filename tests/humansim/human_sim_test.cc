@@ -165,6 +165,46 @@ TEST(HumanSimTest, ClosingBothFingersOnTheHeldObjectReleasesItAfterOneTenthOfASe
   }
 }
 
+TEST(HumanSimTest, AWithdrawingHandThatPassesThroughTheObjectCannotShoveIt) {
+  // after the release the hand withdraws sideways (its +y, 25 cm in 1 s) with its fingers
+  // still around the box: colliding with it (the default) the kinematic hand shoves the box
+  // out of the 40 N grasp; passing through it (withdraw.collides_with_object false,
+  // HandoverSim's release) the box stays in the gripper
+  for (const bool collides : {false, true}) {
+    SCOPED_TRACE(collides ? "collides" : "passes through");
+    HumanSimConfig config;
+    config.withdraw.direction_hand = Vector3d::UnitY();
+    config.withdraw.lower_m = 0.0;
+    config.withdraw.collides_with_object = collides;
+    HandoverRig rig(0.0, config);
+    rig.world().StepFor(0.2);
+    rig.robot().gripper().Grasp(0.1, 40.0);
+    while (!rig.human().released() && rig.world().time_s() < 2.0) rig.world().Step();
+    ASSERT_TRUE(rig.human().released());
+    const auto T_tcp_box = [&rig] {
+      return rig.robot().T_world_link("panda_hand_tcp").inverse() * rig.object().T_world_object();
+    };
+    const Vector3d p_released = T_tcp_box().translation();
+    double moved_m = 0.0;
+    int fewest_ignoring = std::numeric_limits<int>::max();
+    for (int step = 0; step < 1500; ++step) {
+      rig.world().Step();
+      moved_m = std::max(moved_m, (T_tcp_box().translation() - p_released).norm());
+      fewest_ignoring = std::min(fewest_ignoring, rig.human().hand().num_bodies_ignoring_released());
+      ASSERT_FALSE(rig.HumanTouchesRobot());
+    }
+    if (collides) {
+      EXPECT_EQ(fewest_ignoring, 0);
+      EXPECT_GT(moved_m, 0.05);
+      EXPECT_FALSE(rig.robot().gripper().ReadState().is_grasped);
+    } else {
+      EXPECT_EQ(fewest_ignoring, static_cast<int>(rig.human().hand().collision_objects().size()));
+      EXPECT_LT(moved_m, 0.002);
+      EXPECT_TRUE(rig.robot().gripper().ReadState().is_grasped);
+    }
+  }
+}
+
 TEST(HumanSimTest, OneFingerTouchingARigidlyHeldBoxDoesNotRelease) {
   // the box 2.4 cm off the gripper's centre line, held rigidly: only one finger reaches it
   // (the Franka Hand's fingers are coupled)
