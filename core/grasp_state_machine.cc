@@ -85,6 +85,7 @@ GraspStateMachineConfig GraspStateMachineConfig::Handover() {
   GraspStateMachineConfig config;
   config.grasp_deadline_s = 20.0;
   config.lift_mode = LiftMode::kBackOut;
+  config.grasp_speed_mps = kHandoverGraspSpeedMps;
   return config;
 }
 

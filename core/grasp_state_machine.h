@@ -111,8 +111,17 @@ struct GraspStateMachineConfig {
   // gripper
   double gripper_open_width_m = 0.08;    ///< opened to this at start and after an empty close
   double gripper_open_speed_mps = 0.1;
-  /// GripperPort::Grasp speed (a handover's person lets go as soon as the fingers touch)
+  /// GripperPort::Grasp speed, the rate at which the opening narrows, m/s. On a support the
+  /// first finger to touch pushes the object until the second arrives; 0.1 m/s keeps that
+  /// push gentle (the static campaign at a fixed latency: VFAS 29 of 30 against 27 at
+  /// 0.2 m/s: two empty closes on scene 02's cracker box). Handover() closes at
+  /// kHandoverGraspSpeedMps instead.
   double grasp_speed_mps = 0.1;
+  /// Handover()'s grasp speed: the Franka Hand's 0.2 m/s (FACTS.md). A person lets go 0.1 s
+  /// after both fingers touch (HandoverSim's rule), whether or not the pads squeeze yet; at
+  /// twice the speed the close ends sooner after the first touch (the handover campaign at a
+  /// fixed latency: 86 of 96 against 76 at 0.1 m/s, no episode worse).
+  static constexpr double kHandoverGraspSpeedMps = 0.2;
   double grasp_force_n = 40.0;           ///< GripperPort::Grasp force
   double close_timeout_s = 3.0;          ///< the gripper must report grasped within this, s
   /// Stopped, not grasped and no wider than this: the close found nothing ("width ≈ 0").
@@ -155,8 +164,8 @@ struct GraspStateMachineConfig {
   double lift_speed_mps = 0.10;      ///< kLifting
   double back_off_speed_mps = 0.15;  ///< kBackOff
 
-  /// The defaults with the paper's handover success window (grasp_deadline_s = 20) and
-  /// LiftMode::kBackOut.
+  /// The defaults with the paper's handover success window (grasp_deadline_s = 20),
+  /// LiftMode::kBackOut and the gripper's full closing speed (kHandoverGraspSpeedMps).
   static GraspStateMachineConfig Handover();
 
   /// Throws std::invalid_argument listing every field that is out of range, with its value.

@@ -64,8 +64,8 @@ std::string_view to_string(GraspOutcome outcome);
 
 /// Parameters of the labeller. Physics defaults: the twin's (PhysicsConfig: 1 kHz, 30 solver
 /// iterations); gripper defaults: the grasp state machine's force (core GraspStateMachineConfig
-/// grasp_force_n, 40 N) at twice its speed (0.1 m/s: the close starts 3 mm from the object, so
-/// the speed only sets how hard the pads land).
+/// grasp_force_n, 40 N) and its static-mode speed (0.1 m/s; handovers close at 0.2: the close
+/// starts 3 mm from the object, so the speed only sets how hard the pads land).
 struct GraspLabelerConfig {
   std::string hand_urdf_path;            ///< empty: the shipped assets/panda/panda_hand.urdf
   double time_step_s = 0.001;            ///< physics step, s

@@ -322,10 +322,12 @@ tracker: {predictor: motion_field, predictor_velocity_smoothing_s: 0.25}
   EXPECT_EQ(handover.grasp.mode, GraspMode::kHandover);
   EXPECT_DOUBLE_EQ(handover.grasp.config.grasp_deadline_s, 20.0);
   EXPECT_EQ(handover.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kBackOut);
+  EXPECT_DOUBLE_EQ(handover.grasp.config.grasp_speed_mps, 0.2);  // closed before the person lets go
   EXPECT_TRUE(std::isinf(handover.grasp.config.still_max_speed_mps));  // a handover does not wait
   const Scenario turntable = LoadScenario(kSource + "/scenarios/turntable_can.yaml");
   EXPECT_DOUBLE_EQ(turntable.grasp.config.still_max_speed_mps, 0.01);  // the paper's protocol
   EXPECT_EQ(turntable.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kRaise);
+  EXPECT_DOUBLE_EQ(turntable.grasp.config.grasp_speed_mps, 0.1);
   EXPECT_EQ(handover.method, EpisodeMethod::kVfas);
   EXPECT_EQ(handover.latency.kind, LatencyModel::Kind::kMeasured);
   // the person's withdrawal: colliding with the object by default, HandoverSim's on request

@@ -222,7 +222,7 @@ TEST(GraspStateMachineTest, StaticHappyPathVisitsPhasesInOrder) {
   EXPECT_EQ(c.phase, GraspPhase::kClosing);
   ASSERT_EQ(h.gripper.calls.size(), 2u);
   EXPECT_EQ(h.gripper.calls[1].kind, RecordingGripper::Call::Kind::kGrasp);
-  EXPECT_DOUBLE_EQ(h.gripper.calls[1].first, GraspStateMachineConfig{}.grasp_speed_mps);
+  EXPECT_DOUBLE_EQ(h.gripper.calls[1].first, 0.1);  // grasp_speed_mps: gentle on a table
   EXPECT_DOUBLE_EQ(h.gripper.calls[1].second, 40.0);  // grasp_force_n
 
   h.gripper_state = GripperState{.width_m = 0.07, .is_moving = true};
@@ -250,6 +250,11 @@ TEST(GraspStateMachineTest, HandoverHappyPathStartsInInit) {
   const Isometry3d G = SomeGrasp();
   EXPECT_EQ(h.Tick(Estimate(G, 0.6)).phase, GraspPhase::kTracking);
   h.ServoToClosing(G);
+  // a person lets go once both fingers touch: the hand closes at its full speed
+  ASSERT_FALSE(h.gripper.calls.empty());
+  EXPECT_EQ(h.gripper.calls.back().kind, RecordingGripper::Call::Kind::kGrasp);
+  EXPECT_DOUBLE_EQ(h.gripper.calls.back().first, 0.2);
+  EXPECT_DOUBLE_EQ(h.gripper.calls.back().second, 40.0);
   h.gripper_state = HoldingGripper();
   h.Tick(NoEstimate());
   EXPECT_EQ(h.Tick(NoEstimate()).outcome, GraspOutcome::kSuccess);
