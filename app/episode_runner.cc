@@ -456,7 +456,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   std::vector<double> step_ms, apply_times, control_ms;
   std::map<std::string, int> wrapper_status;
   planner::WrapperStatus last_wrapper_status = planner::WrapperStatus::kHolding;
-  constexpr std::size_t kMaxStopsReported = 20;
+  constexpr std::size_t kMaxStopsReported = 20;  // and plans
+  nlohmann::json plans = nlohmann::json::array();
   nlohmann::json stops = nlohmann::json::array();
   nlohmann::json traces = nlohmann::json::array();
   std::int64_t next_video_frame = 0;
@@ -716,6 +717,25 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                          {"nearest_other", nearest.other},
                          {"clearance_m", nearest.distance_m}});
       }
+      if (result.plan && plans.size() < kMaxStopsReported) {
+        // each search the wrapper ran, and the pair that blocked the straight way
+        const planner::PlanResult& plan = *result.plan;
+        const planner::ClearanceReport nearest =
+            (near ? collision_near : collision).ClearanceWithPair(robot.q(), tick.contact);
+        double path_rad = 0.0;
+        for (std::size_t i = 1; i < plan.path.size(); ++i) path_rad += (plan.path[i] - plan.path[i - 1]).norm();
+        plans.push_back({{"t_s", t},
+                         {"phase", started ? std::string(core::to_string(machine.phase())) : std::string("waiting")},
+                         {"status", std::string(planner::to_string(plan.status))},
+                         {"direct", plan.direct},
+                         {"waypoints", plan.path.size()},
+                         {"path_rad", path_rad},
+                         {"goal_backoff_m", plan.goal_backoff_m},
+                         {"total_time_s", plan.total_time_s},
+                         {"nearest_robot_link", nearest.robot_link},
+                         {"nearest_other", nearest.other},
+                         {"clearance_m", nearest.distance_m}});
+      }
       last_wrapper_status = result.status;
       if (started && machine.phase() == GraspPhase::kPreGrasp && result.status == planner::WrapperStatus::kUnreachable) {
         if (!pregrasp_unreachable_since) pregrasp_unreachable_since = t;
@@ -821,7 +841,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                         {"margin_m", collision.config().margin_m},
                         {"human_margin_m", collision.config().human_margin_m}, {"ticks", control_ms.size()}, {"tick_ms", Stats(control_ms)},
                         {"final_human_margin_m", collision_near.config().human_margin_m},
-                        {"status_ticks", wrapper_status}, {"stops", stops}, {"replans", wrappers.num_replans()}};
+                        {"status_ticks", wrapper_status}, {"stops", stops}, {"replans", wrappers.num_replans()},
+                        {"plans", plans}};
   summary["robot_human_contacts"] = contacts.onsets();
   summary["robot_human_contact_s"] = contacts.contact_s();
   summary["seed_proposal"] = proposal ? ProposalJson(*proposal) : nlohmann::json();

@@ -616,7 +616,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
                             "lost_track_timeout_s", "max_reacquisitions", "pregrasp_offset_m",
                             "reached_tolerance_m", "reached_tolerance_deg", "reached_min_score",
                             "reached_iterations", "still_max_speed_mps", "still_window_s", "final_tolerance_m",
-                            "final_tolerance_deg", "final_track_distance_m",
+                            "final_tolerance_deg", "final_track_distance_m", "final_max_offset_m",
                             "final_approach_timeout_s", "close_timeout_s", "drop_confirm_s", "grasp_speed_mps",
                             "grasp_force_n", "max_empty_grasp_retries", "lift_mode", "lift_height_m",
                             "back_off_distance_m", "back_off_timeout_s", "timeout_s", "pregrasp_timeout_s",
@@ -667,6 +667,7 @@ GraspSpec ReadGrasp(const YamlValue* value, bool has_human) {
   number("still_window_s", &c.still_window_s, Interval::OpenClosed(0.0, 10.0));
   number("final_tolerance_m", &c.final_tolerance_m, Interval::OpenClosed(0.0, 0.5));
   number("final_track_distance_m", &c.final_track_distance_m, Interval::Closed(0.0, 0.5));
+  number("final_max_offset_m", &c.final_max_offset_m, Interval::OpenClosed(0.0, 0.5));
   degrees("final_tolerance_deg", &c.final_tolerance_rad);
   number("final_approach_timeout_s", &c.final_approach_timeout_s, budget);
   number("back_off_timeout_s", &c.back_off_timeout_s, budget);

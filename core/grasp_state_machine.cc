@@ -86,6 +86,7 @@ GraspStateMachineConfig GraspStateMachineConfig::Handover() {
   config.grasp_deadline_s = 20.0;
   config.lift_mode = LiftMode::kBackOut;
   config.grasp_speed_mps = kHandoverGraspSpeedMps;
+  config.final_max_offset_m = kHandoverFinalMaxOffsetM;
   return config;
 }
 
@@ -124,6 +125,7 @@ void GraspStateMachineConfig::Validate() const {
   positive("final_tolerance_m", final_tolerance_m);
   check(std::isfinite(final_track_distance_m) && final_track_distance_m >= 0.0,
         "final_track_distance_m", final_track_distance_m, "finite and >= 0");
+  check(final_max_offset_m > 0.0, "final_max_offset_m", final_max_offset_m, "> 0, or +inf to disable");
   positive("final_tolerance_rad", final_tolerance_rad);
   budget("final_approach_timeout_s", final_approach_timeout_s);
   budget("back_off_timeout_s", back_off_timeout_s);
@@ -199,6 +201,7 @@ void GraspStateMachine::Start(double time_s) {
   reached_count_ = 0;
   num_reacquisitions_ = 0;
   num_failed_closes_ = 0;
+  num_final_aborts_ = 0;
   object_speed_mps_ = 0.0;
   gripper_->Move(config_.gripper_open_width_m, config_.gripper_open_speed_mps);
 }
@@ -280,6 +283,18 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
               config_.final_track_distance_m) {
         T_base_seed_ = estimate.T_base_grasp;
         T_base_goal_ = estimate.T_base_grasp;
+        const Eigen::Vector3d offset =
+            estimate.T_base_grasp.linear().transpose() * (T_base_tcp.translation() - estimate.T_base_grasp.translation());
+        if (offset.head<2>().norm() > config_.final_max_offset_m) {
+          // the object outran the approach: back to the pre-grasp, the hand clear of it
+          T_base_goal_ = PreGraspOf(T_base_seed_);
+          last_tracked_time_s_ = time_s;
+          reached_count_ = 0;
+          pregrasp_track_.clear();
+          ++num_final_aborts_;
+          EnterPhase(GraspPhase::kPreGrasp, time_s);
+          break;
+        }
       }
       if (IsWithin(T_base_tcp, T_base_goal_, config_.final_tolerance_m,
                    config_.final_tolerance_rad)) {

@@ -107,6 +107,17 @@ struct GraspStateMachineConfig {
   /// the 8 cm approach; the wrist camera sees it until the fingers are nearly around it. In the
   /// handover campaign this took the bowl, bottle and small box from 49 % to 62 % success.
   double final_track_distance_m = 0.03;
+  /// While the final approach's grasp still follows the tracker (the TCP farther than
+  /// final_track_distance_m from it), a tracked grasp this far off the TCP's approach line (its
+  /// offset in the grasp's x–y plane), m, sends the hand back to the pre-grasp (ours; +infinity:
+  /// never). A person moving the object faster than the approach follows leaves the open
+  /// fingers beside it, where they hit it and the person, feeling the robot, lets go.
+  double final_max_offset_m = std::numeric_limits<double>::infinity();
+  /// Handover()'s final_max_offset_m. With the fingers open to 80 mm, a grasp 5 cm off the line
+  /// has a finger into the object or past it (the handover campaign at a fixed latency: 89 of
+  /// 96 against 86 with 40 ms, where one drop became a robot–human contact; 82 against 77
+  /// with 20 ms, no episode worse; at 4 cm, 86 with 40 ms).
+  static constexpr double kHandoverFinalMaxOffsetM = 0.05;
 
   // gripper
   double gripper_open_width_m = 0.08;    ///< opened to this at start and after an empty close
@@ -120,7 +131,8 @@ struct GraspStateMachineConfig {
   /// Handover()'s grasp speed: the Franka Hand's 0.2 m/s (FACTS.md). A person lets go 0.1 s
   /// after both fingers touch (HandoverSim's rule), whether or not the pads squeeze yet; at
   /// twice the speed the close ends sooner after the first touch (the handover campaign at a
-  /// fixed latency: 86 of 96 against 76 at 0.1 m/s, no episode worse).
+  /// fixed 40 ms latency: 86 of 96 against 76 at 0.1 m/s, no episode worse; at 20 ms: 77
+  /// against 70).
   static constexpr double kHandoverGraspSpeedMps = 0.2;
   double grasp_force_n = 40.0;           ///< GripperPort::Grasp force
   double close_timeout_s = 3.0;          ///< the gripper must report grasped within this, s
@@ -165,7 +177,9 @@ struct GraspStateMachineConfig {
   double back_off_speed_mps = 0.15;  ///< kBackOff
 
   /// The defaults with the paper's handover success window (grasp_deadline_s = 20),
-  /// LiftMode::kBackOut and the gripper's full closing speed (kHandoverGraspSpeedMps).
+  /// LiftMode::kBackOut, the gripper's full closing speed (kHandoverGraspSpeedMps) and a final
+  /// approach that turns back when the person moves the object off it
+  /// (kHandoverFinalMaxOffsetM).
   static GraspStateMachineConfig Handover();
 
   /// Throws std::invalid_argument listing every field that is out of range, with its value.
@@ -207,6 +221,7 @@ struct GraspCommand {
 /// | kPreGrasp           | no tracked estimate for > lost_track_timeout_s, fewer than max_reacquisitions so far | kBackOff | goal ← safe pose |
 /// | kPreGrasp           | the same, max_reacquisitions used up               | kDone, kLostTrack  | hold |
 /// | kPreGrasp           | reached (reached_tolerance_*) with score > reached_min_score, the grasp still (still_max_speed_mps), for reached_iterations ticks in a row | kFinalApproach | goal ← this tick's grasp, frozen once the TCP is within final_track_distance_m of it (tracked estimates move it until then) |
+/// | kFinalApproach      | the goal still following, a tracked grasp off the TCP's approach line by > final_max_offset_m | kPreGrasp | goal ← pre-grasp of that grasp |
 /// | kFinalApproach      | reached (final_tolerance_*)                        | kClosing           | Grasp(speed, force) |
 /// | kFinalApproach      | t − t_enter > final_approach_timeout_s             | kDone, kApproachTimeout | hold |
 /// | kClosing            | gripper is_grasped                                 | kLifting           | goal ← lift or retreat pose |
@@ -260,6 +275,8 @@ class GraspStateMachine final {
   /// The seed for the tracker's next iteration, base frame.
   const Eigen::Isometry3d& seed() const { return T_base_seed_; }
   int num_reacquisitions() const { return num_reacquisitions_; }
+  /// Final approaches sent back to the pre-grasp by final_max_offset_m so far.
+  int num_final_aborts() const { return num_final_aborts_; }
   /// In kTracking and kPreGrasp: the time of the last tracked estimate (score above
   /// track_min_score), or of the phase's start when none has come since.
   double last_tracked_time_s() const { return last_tracked_time_s_; }
@@ -304,6 +321,7 @@ class GraspStateMachine final {
   int reached_count_ = 0;
   int num_reacquisitions_ = 0;
   int num_failed_closes_ = 0;
+  int num_final_aborts_ = 0;
 };
 
 }  // namespace vfas::core

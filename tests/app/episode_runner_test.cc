@@ -275,7 +275,7 @@ tracker: {adaptive_sampling: false, motion_compensation: false, num_draws: 24, p
           pitch_range_deg: 10.0}
 grasp: {mode: static, settle_s: 2.0, reached_iterations: 3, reached_tolerance_deg: 8.0,
         grasp_deadline_s: 30.0, still_max_speed_mps: 0.02, still_window_s: 0.4, lift_mode: back_out,
-        back_off_timeout_s: 2.5}
+        back_off_timeout_s: 2.5, final_max_offset_m: 0.04}
 seed_proposal: {calibration_translation_sigma_m: 0.0, num_points: 10, depths_m: [0.02], time_s: 0.5,
                 camera: {eye_m: [1.0, 0.0, 1.0], target_m: [0.5, 0.0, 0.0]}, thin_wall_max_m: 0.005,
                 hand_collision_depth_m: 0.004, repropose_after_s: 3.5, max_reproposals: 1}
@@ -306,6 +306,7 @@ tracker: {predictor: motion_field, predictor_velocity_smoothing_s: 0.25}
   EXPECT_DOUBLE_EQ(s.grasp.config.still_max_speed_mps, 0.02);
   EXPECT_DOUBLE_EQ(s.grasp.config.still_window_s, 0.4);
   EXPECT_DOUBLE_EQ(s.grasp.config.back_off_timeout_s, 2.5);
+  EXPECT_DOUBLE_EQ(s.grasp.config.final_max_offset_m, 0.04);
   EXPECT_EQ(s.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kBackOut);
   EXPECT_DOUBLE_EQ(s.seed_proposal.proposer.hand_collision_depth_m, 0.004);
   EXPECT_DOUBLE_EQ(s.seed_proposal.calibration_translation_sigma_m, 0.0);
@@ -323,11 +324,13 @@ tracker: {predictor: motion_field, predictor_velocity_smoothing_s: 0.25}
   EXPECT_DOUBLE_EQ(handover.grasp.config.grasp_deadline_s, 20.0);
   EXPECT_EQ(handover.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kBackOut);
   EXPECT_DOUBLE_EQ(handover.grasp.config.grasp_speed_mps, 0.2);  // closed before the person lets go
+  EXPECT_DOUBLE_EQ(handover.grasp.config.final_max_offset_m, 0.05);  // turns back when outrun
   EXPECT_TRUE(std::isinf(handover.grasp.config.still_max_speed_mps));  // a handover does not wait
   const Scenario turntable = LoadScenario(kSource + "/scenarios/turntable_can.yaml");
   EXPECT_DOUBLE_EQ(turntable.grasp.config.still_max_speed_mps, 0.01);  // the paper's protocol
   EXPECT_EQ(turntable.grasp.config.lift_mode, core::GraspStateMachineConfig::LiftMode::kRaise);
   EXPECT_DOUBLE_EQ(turntable.grasp.config.grasp_speed_mps, 0.1);
+  EXPECT_TRUE(std::isinf(turntable.grasp.config.final_max_offset_m));
   EXPECT_EQ(handover.method, EpisodeMethod::kVfas);
   EXPECT_EQ(handover.latency.kind, LatencyModel::Kind::kMeasured);
   // the person's withdrawal: colliding with the object by default, HandoverSim's on request
@@ -369,6 +372,7 @@ TEST(EpisodeRunnerTest, BadInputGivesClearErrors) {
   ExpectScenarioError("grasp: {servo_start_min_score: 1.0}\n", "servo_start_min_score");
   ExpectScenarioError("grasp: {lift_mode: fling}\n", "unknown lift_mode 'fling' (known: raise, back_out)");
   ExpectScenarioError("grasp: {still_max_speed_mps: 0}\n", "grasp.still_max_speed_mps");
+  ExpectScenarioError("grasp: {final_max_offset_m: 0}\n", "grasp.final_max_offset_m");
   ExpectScenarioError("seed_proposal: {hand_collision_depth_m: -0.001}\n", "seed_proposal.hand_collision_depth_m");
   ExpectScenarioError("seed_proposal: {min_range_m: 2.0, max_range_m: 1.0}\n", "must be greater than min_range_m");
   ExpectScenarioError("seed_proposal: {depths_m: []}\n", "seed_proposal.depths_m");

@@ -473,6 +473,61 @@ TEST(GraspStateMachineTest, FinalApproachTracksUntilTheGraspIsNear) {
   EXPECT_EQ(h.Tick(NoEstimate()).phase, GraspPhase::kClosing);
 }
 
+TEST(GraspStateMachineTest, AnObjectThatOutrunsTheFinalApproachSendsTheHandBackToThePreGrasp) {
+  GraspStateMachineConfig config;
+  config.final_max_offset_m = 0.03;
+  Harness h(config);
+  const Isometry3d G = SomeGrasp();
+  h.StartFromSeed(G);
+  h.ServoToFinalApproach(G);
+  h.T_base_tcp = G * Translation3d(0.0, 0.0, -0.06);  // on the approach line, 6 cm back
+
+  // 2 cm off the line (along the closing axis): the approach follows the grasp
+  const Isometry3d beside = G * Translation3d(0.0, 0.02, 0.0);
+  GraspCommand c = h.Tick(Estimate(beside, 0.9), /*follow_goal=*/false);
+  EXPECT_EQ(c.phase, GraspPhase::kFinalApproach);
+  ExpectPoseNear(c.T_base_goal, beside);
+
+  // 3.6 cm off (x 2, y 3 cm): a finger would hit the object; back to its pre-grasp
+  const Isometry3d away = G * Translation3d(0.02, 0.03, 0.01);
+  c = h.Tick(Estimate(away, 0.9), /*follow_goal=*/false);
+  EXPECT_EQ(c.phase, GraspPhase::kPreGrasp);
+  ExpectPoseNear(c.T_base_goal, away * Translation3d(0.0, 0.0, -0.08));
+  ExpectPoseNear(c.T_base_seed, away);
+  EXPECT_EQ(h.machine.num_final_aborts(), 1);
+
+  // a fresh pre-grasp: reached for reached_iterations ticks, then a new final approach
+  h.T_base_tcp = c.T_base_goal;
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(h.Tick(Estimate(away, 0.9)).phase, GraspPhase::kPreGrasp);
+  EXPECT_EQ(h.Tick(Estimate(away, 0.9)).phase, GraspPhase::kFinalApproach);
+  h.T_base_tcp = away;
+  EXPECT_EQ(h.Tick(NoEstimate()).phase, GraspPhase::kClosing);
+}
+
+TEST(GraspStateMachineTest, TheFinalApproachDoesNotTurnBackByDefaultNorOnceTheGoalIsFrozen) {
+  Harness h;  // final_max_offset_m = +inf
+  const Isometry3d G = SomeGrasp();
+  h.StartFromSeed(G);
+  h.ServoToFinalApproach(G);
+  h.T_base_tcp = G * Translation3d(0.0, 0.0, -0.06);
+  const Isometry3d far_off = G * Translation3d(0.0, 0.10, 0.0);
+  EXPECT_EQ(h.Tick(Estimate(far_off, 0.9), /*follow_goal=*/false).phase, GraspPhase::kFinalApproach);
+
+  GraspStateMachineConfig config;
+  config.final_max_offset_m = 0.03;
+  Harness frozen(config);
+  frozen.StartFromSeed(G);
+  frozen.ServoToFinalApproach(G);
+  frozen.T_base_tcp = G * Translation3d(0.0, 0.0, -0.02);  // within final_track_distance_m
+  const GraspCommand c = frozen.Tick(Estimate(G * Translation3d(0.0, 0.05, 0.0), 0.9), /*follow_goal=*/false);
+  EXPECT_EQ(c.phase, GraspPhase::kFinalApproach);
+  ExpectPoseNear(c.T_base_goal, G);
+  EXPECT_EQ(frozen.machine.num_final_aborts(), 0);
+
+  config.final_max_offset_m = 0.0;
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { config.Validate(); }, {"final_max_offset_m = 0"}));
+}
+
 TEST(GraspStateMachineTest, FinalApproachSpeedAddsTheObjectsMeasuredSpeed) {
   const Isometry3d G = SomeGrasp();
   const auto moving = [](const Isometry3d& T, const Vector3d& v, bool measured) {
