@@ -816,6 +816,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   summary["outcome"] = outcome;
   summary["judge_outcome"] = verdict.outcome_name;
   summary["state_machine_outcome"] = machine_outcome;
+  summary["state_machine"] = {{"reacquisitions", machine.num_reacquisitions()},
+                              {"final_approach_aborts", machine.num_final_aborts()}};
   summary["judge"] = JudgeJson(verdict);
   summary["time_to_grasp_s"] = verdict.time_to_grasp_s ? nlohmann::json(*verdict.time_to_grasp_s) : nlohmann::json();
   summary["time_to_success_s"] = verdict.time_to_success_s ? nlohmann::json(*verdict.time_to_success_s) : nlohmann::json();

@@ -95,6 +95,16 @@ TEST(EpisodeRunnerTest, StaticTabletopGraspSucceedsAndIsReproducible) {
   EXPECT_GT(a["seed_proposal"]["calibration_error_m"].get<double>(), 0.0);
   // lifted off the table
   EXPECT_GT(a["objects"][0]["xyz"][2].get<double>(), 0.05);
+  // every search of the goal wrapper is listed (up to 20), each with why and how far
+  const nlohmann::json& control = a["control"];
+  ASSERT_TRUE(control["plans"].is_array());
+  EXPECT_EQ(control["plans"].size(), std::min<std::size_t>(control["replans"].get<std::size_t>(), 20));
+  for (const nlohmann::json& plan : control["plans"]) {
+    EXPECT_TRUE(plan["status"].is_string());
+    EXPECT_GE(plan["path_rad"].get<double>(), 0.0);
+    EXPECT_TRUE(plan["nearest_robot_link"].is_string());
+  }
+  EXPECT_EQ(a["state_machine"]["final_approach_aborts"], 0);  // off on a table
   const nlohmann::json b = RunEpisode(scenario, {});
   ExpectSameEpisode(a, b);
 }
