@@ -438,6 +438,8 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
 
   // episode state
   bool started = false;
+  // the state machine's phase, "waiting" before it starts
+  const auto phase_name = [&] { return started ? std::string(core::to_string(machine.phase())) : std::string("waiting"); };
   std::optional<SeedProposalResult> proposal;
   std::optional<double> proposal_failed_at;
   core::GraspCommand command;
@@ -707,34 +709,32 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       // a stop for safety (or an unreachable goal): what is nearest, for the summary
       const bool stopped = result.status == planner::WrapperStatus::kStoppedForSafety ||
                            result.status == planner::WrapperStatus::kUnreachable;
-      if (stopped && result.status != last_wrapper_status && stops.size() < kMaxStopsReported) {
+      // (status) -> when, in which phase, and what is nearest the robot now
+      const auto event = [&](std::string_view status) {
         const planner::ClearanceReport nearest =
             (near ? collision_near : collision).ClearanceWithPair(robot.q(), tick.contact);
-        stops.push_back({{"t_s", t},
-                         {"status", std::string(planner::to_string(result.status))},
-                         {"phase", started ? std::string(core::to_string(machine.phase())) : std::string("waiting")},
-                         {"nearest_robot_link", nearest.robot_link},
-                         {"nearest_other", nearest.other},
-                         {"clearance_m", nearest.distance_m}});
+        return nlohmann::json{{"t_s", t},
+                              {"status", std::string(status)},
+                              {"phase", phase_name()},
+                              {"nearest_robot_link", nearest.robot_link},
+                              {"nearest_other", nearest.other},
+                              {"clearance_m", nearest.distance_m}};
+      };
+      if (stopped && result.status != last_wrapper_status && stops.size() < kMaxStopsReported) {
+        stops.push_back(event(planner::to_string(result.status)));
       }
       if (result.plan && plans.size() < kMaxStopsReported) {
         // each search the wrapper ran, and the pair that blocked the straight way
         const planner::PlanResult& plan = *result.plan;
-        const planner::ClearanceReport nearest =
-            (near ? collision_near : collision).ClearanceWithPair(robot.q(), tick.contact);
         double path_rad = 0.0;
         for (std::size_t i = 1; i < plan.path.size(); ++i) path_rad += (plan.path[i] - plan.path[i - 1]).norm();
-        plans.push_back({{"t_s", t},
-                         {"phase", started ? std::string(core::to_string(machine.phase())) : std::string("waiting")},
-                         {"status", std::string(planner::to_string(plan.status))},
-                         {"direct", plan.direct},
-                         {"waypoints", plan.path.size()},
-                         {"path_rad", path_rad},
-                         {"goal_backoff_m", plan.goal_backoff_m},
-                         {"total_time_s", plan.total_time_s},
-                         {"nearest_robot_link", nearest.robot_link},
-                         {"nearest_other", nearest.other},
-                         {"clearance_m", nearest.distance_m}});
+        nlohmann::json entry = event(planner::to_string(plan.status));
+        entry["direct"] = plan.direct;
+        entry["waypoints"] = plan.path.size();
+        entry["path_rad"] = path_rad;
+        entry["goal_backoff_m"] = plan.goal_backoff_m;
+        entry["total_time_s"] = plan.total_time_s;
+        plans.push_back(std::move(entry));
       }
       last_wrapper_status = result.status;
       if (started && machine.phase() == GraspPhase::kPreGrasp && result.status == planner::WrapperStatus::kUnreachable) {
@@ -765,8 +765,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
       }
       std::optional<Eigen::Isometry3d> T_seed;
       if (started) T_seed = machine.seed();
-      std::string status = std::string(EpisodeMethodName(method)) + "  " +
-                           (started ? std::string(core::to_string(machine.phase())) : std::string("waiting"));
+      std::string status = std::string(EpisodeMethodName(method)) + "  " + phase_name();
       if (judge.done()) status += "  judge: " + judge.result().outcome_name;
       video->Write(t, view_out.color, wrist_frame, candidates, T_seed, T_tracked, status);
     }
@@ -780,7 +779,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
     // (physics) one step towards the tick's targets, interpolated; phase time and contacts
     const double f = static_cast<double>(step % control_every + 1) / static_cast<double>(control_every);
     robot.CommandJointPositions(q_from + f * (q_to - q_from));
-    phase_s[started ? std::string(core::to_string(machine.phase())) : std::string("waiting")] += dt;
+    phase_s[phase_name()] += dt;
     scene.Step();
     contacts.Check(dt);
   }

@@ -267,11 +267,7 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
         last_tracked_time_s_ = time_s;
       }
       if (estimate.valid && estimate.score > config_.servo_start_min_score) {
-        T_base_seed_ = estimate.T_base_grasp;
-        T_base_goal_ = PreGraspOf(T_base_seed_);
-        last_tracked_time_s_ = time_s;
-        reached_count_ = 0;
-        EnterPhase(GraspPhase::kPreGrasp, time_s);
+        EnterPreGrasp(time_s, estimate.T_base_grasp);
       }
       break;
     case GraspPhase::kPreGrasp:
@@ -281,20 +277,16 @@ GraspCommand GraspStateMachine::Step(double time_s, const GraspEstimate& estimat
       if (config_.final_track_distance_m > 0.0 && IsTracked(estimate) &&
           (T_base_tcp.translation() - T_base_goal_.translation()).norm() >
               config_.final_track_distance_m) {
-        T_base_seed_ = estimate.T_base_grasp;
-        T_base_goal_ = estimate.T_base_grasp;
         const Eigen::Vector3d offset =
             estimate.T_base_grasp.linear().transpose() * (T_base_tcp.translation() - estimate.T_base_grasp.translation());
         if (offset.head<2>().norm() > config_.final_max_offset_m) {
           // the object outran the approach: back to the pre-grasp, the hand clear of it
-          T_base_goal_ = PreGraspOf(T_base_seed_);
-          last_tracked_time_s_ = time_s;
-          reached_count_ = 0;
-          pregrasp_track_.clear();
           ++num_final_aborts_;
-          EnterPhase(GraspPhase::kPreGrasp, time_s);
+          EnterPreGrasp(time_s, estimate.T_base_grasp);
           break;
         }
+        T_base_seed_ = estimate.T_base_grasp;
+        T_base_goal_ = estimate.T_base_grasp;
       }
       if (IsWithin(T_base_tcp, T_base_goal_, config_.final_tolerance_m,
                    config_.final_tolerance_rad)) {
@@ -410,6 +402,14 @@ void GraspStateMachine::EnterPhase(GraspPhase phase, double time_s) {
   not_grasped_since_s_.reset();
   pregrasp_track_.clear();
   phase_start_time_s_ = time_s;
+}
+
+void GraspStateMachine::EnterPreGrasp(double time_s, const Eigen::Isometry3d& T_base_grasp) {
+  T_base_seed_ = T_base_grasp;
+  T_base_goal_ = PreGraspOf(T_base_seed_);
+  last_tracked_time_s_ = time_s;
+  reached_count_ = 0;
+  EnterPhase(GraspPhase::kPreGrasp, time_s);
 }
 
 void GraspStateMachine::EnterBackOff(double time_s, const Eigen::Isometry3d& T_base_tcp) {

@@ -290,6 +290,8 @@ class GraspStateMachine final {
   void StepClosing(double time_s, const Eigen::Isometry3d& T_base_tcp,
                    const GripperState& gripper_state);
   void EnterPhase(GraspPhase phase, double time_s);
+  // servo to the pre-grasp of T_base_grasp (the new seed), the reached count from zero
+  void EnterPreGrasp(double time_s, const Eigen::Isometry3d& T_base_grasp);
   void EnterBackOff(double time_s, const Eigen::Isometry3d& T_base_tcp);
   void Finish(GraspOutcome outcome, double time_s);
   bool IsTracked(const GraspEstimate& estimate) const;
