@@ -409,9 +409,10 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   GripperSelfFilter self_filter;
   // candidates whose gripper would pass through the hand holding the object, reach into one of
   // the target's neighbours (the near world leaves the target out) or into the table or the
-  // turntable's disc, lose
-  tracker.SetCandidatePenalty(
-      LoopCandidatePenalty(wrappers, scenario.tracker, grasp.config.pregrasp_offset_m, scene.human() != nullptr));
+  // turntable's disc, or whose arm on its branch from here would rest on a neighbour, lose
+  ArmReference arm_reference;
+  tracker.SetCandidatePenalty(LoopCandidatePenalty(wrappers, scenario.tracker, grasp.config.pregrasp_offset_m,
+                                                   scene.human() != nullptr, collision_near, arm_reference));
 
   std::unique_ptr<EpisodeVideo> video;
   std::unique_ptr<twin::SimWristCamera> video_wrist;  // its own noise: the video never changes the run
@@ -643,6 +644,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
           p.frame = hw::QuantizeFrame(p.frame, recorder_config.depth_scale);
           T_base_seed = hw::QuantizePose(T_base_seed);
         }
+        arm_reference.q = robot.ReadState().q;
         const Clock::time_point step_start = Clock::now();
         p.result = tracker.Step(p.frame, T_base_seed);
         const double wall_ms = MillisecondsSince(step_start);

@@ -51,10 +51,11 @@ using core::GraspPhase;
 constexpr double kRestSpeedRadps = 0.01;  // a measured arm this slow (every joint) is at rest
 constexpr double kStopSettleS = 1.0;      // ... or, after a stop, this long
 
-/// The arm as the loop last measured it, for the tracker thread's self filter.
+/// The arm as the loop last measured it, for the tracker thread's self filter and arm penalty.
 struct ArmSnapshot {
   Eigen::Isometry3d T_base_tcp = Eigen::Isometry3d::Identity();
   double width_m = 0.0;
+  Eigen::VectorXd q;  ///< the measured joints
 };
 
 /// One tracker step and the frame it stepped on.
@@ -65,11 +66,12 @@ struct TrackerOutput {
   double apply_time_s = 0.0;  ///< on the loop's clock: when the result is (or was) due
 };
 
-/// One tracker step on `frame` around `T_base_seed`, the gripper filtered out of it first
-/// (apply_time_s is the caller's to set).
-TrackerOutput StepTracker(core::VfasTracker& tracker, GripperSelfFilter& filter, const ArmSnapshot& arm,
-                          const Eigen::Isometry3d& T_base_seed, core::RgbdFrame frame) {
+/// One tracker step on `frame` around `T_base_seed`, the gripper filtered out of it first and
+/// the arm penalty's reference set to the arm's joints (apply_time_s is the caller's to set).
+TrackerOutput StepTracker(core::VfasTracker& tracker, GripperSelfFilter& filter, ArmReference& reference,
+                          const ArmSnapshot& arm, const Eigen::Isometry3d& T_base_seed, core::RgbdFrame frame) {
   filter.Apply(arm.T_base_tcp, arm.width_m, &frame);
+  reference.q = arm.q;
   const auto start = std::chrono::steady_clock::now();
   TrackerOutput out;
   out.result = tracker.Step(frame, T_base_seed);
@@ -82,8 +84,10 @@ TrackerOutput StepTracker(core::VfasTracker& tracker, GripperSelfFilter& filter,
 /// the control loop last set; the newest result waits for the loop to take it.
 class TrackerThread final {
  public:
-  TrackerThread(core::RgbdSource& camera, core::VfasTracker& tracker, LoopClock& clock)
-      : camera_(camera), tracker_(tracker), clock_(clock) {}
+  /// `reference` is the tracker's arm penalty's (LoopCandidatePenalty), which this thread sets
+  /// and reads alone.
+  TrackerThread(core::RgbdSource& camera, core::VfasTracker& tracker, ArmReference& reference, LoopClock& clock)
+      : camera_(camera), tracker_(tracker), reference_(reference), clock_(clock) {}
   ~TrackerThread() { Stop(); }
   TrackerThread(const TrackerThread&) = delete;
   TrackerThread& operator=(const TrackerThread&) = delete;
@@ -135,7 +139,7 @@ class TrackerThread final {
           T_base_seed = T_base_seed_;
           arm = arm_;
         }
-        TrackerOutput out = StepTracker(tracker_, filter_, arm, T_base_seed, std::move(*frame));
+        TrackerOutput out = StepTracker(tracker_, filter_, reference_, arm, T_base_seed, std::move(*frame));
         out.apply_time_s = clock_.Now();
         std::lock_guard lock(mutex_);
         result_ = std::move(out);
@@ -148,6 +152,7 @@ class TrackerThread final {
 
   core::RgbdSource& camera_;
   core::VfasTracker& tracker_;
+  ArmReference& reference_;
   LoopClock& clock_;
   GripperSelfFilter filter_;
   std::thread thread_;
@@ -216,11 +221,16 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   LoopWrappers wrappers(kinematics, scenario, latency);
   AddStaticScene(scenario, &wrappers.world(false));
   AddStaticScene(scenario, &wrappers.world(true));
-  // as in the twin: a grasp whose gripper reaches into the table or an obstacle loses (the live
-  // loop models no person and no other objects, so their penalties find nothing). The tracker
-  // thread's clearance queries only read the worlds' boxes and the tool's capsules, which
-  // nothing changes from here on, while the control loop's checks write their own scratch.
-  tracker.SetCandidatePenalty(LoopCandidatePenalty(wrappers, scenario.tracker, grasp.config.pregrasp_offset_m, false));
+  // as in the twin: a grasp whose gripper reaches into the table or an obstacle, or whose arm on
+  // its branch would, loses (the live loop models no person and no other objects, so their
+  // penalties find nothing). The tracker thread's tool clearance queries only read the worlds'
+  // boxes and the tool's capsules, which nothing changes from here on, while the control loop's
+  // checks write their own scratch; the arm's are placed in a world of the tracker's own.
+  planner::CollisionWorld arm_world(kinematics, wrappers.world(true).config());
+  AddStaticScene(scenario, &arm_world);
+  ArmReference arm_reference;
+  tracker.SetCandidatePenalty(LoopCandidatePenalty(wrappers, scenario.tracker, grasp.config.pregrasp_offset_m, false,
+                                                   arm_world, arm_reference));
   GripperSelfFilter self_filter;
 
   const double control_dt = 1.0 / scenario.replan.planner.control_rate_hz;
@@ -256,9 +266,10 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
   std::string thread_error;
 
   std::optional<TrackerThread> worker;
-  if (!clock.simulated()) worker.emplace(*devices.camera, tracker, clock);
+  const auto snapshot = [&] { return ArmSnapshot{tcp(), gripper.ReadState().width_m, state.q}; };
+  if (!clock.simulated()) worker.emplace(*devices.camera, tracker, arm_reference, clock);
   watchdog.Arm(t_start);
-  if (worker) worker->Start(machine.seed(), {tcp(), gripper.ReadState().width_m});
+  if (worker) worker->Start(machine.seed(), snapshot());
 
   const auto after_machine_step = [&](double t) {
     const GraspPhase phase = machine.phase();
@@ -309,7 +320,7 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
         frame_ages.push_back(t - out->capture_time_s);
         if (machine.phase() != GraspPhase::kDone) apply(*out, t);
       }
-      worker->Update(machine.seed(), {tcp(), gripper.ReadState().width_m});
+      worker->Update(machine.seed(), snapshot());
       thread_error = worker->error();
     } else {
       if (pending && t + 1e-9 >= pending->apply_time_s) {
@@ -321,7 +332,7 @@ nlohmann::json RunLiveLoop(const Scenario& scenario, const LiveOptions& options,
       if (frame) watchdog.FrameReceived(frame->timestamp_s);
       if (frame && !pending && machine.phase() != GraspPhase::kDone) {
         TrackerOutput out =
-            StepTracker(tracker, self_filter, {tcp(), gripper.ReadState().width_m}, machine.seed(), std::move(*frame));
+            StepTracker(tracker, self_filter, arm_reference, snapshot(), machine.seed(), std::move(*frame));
         const double latency_s = latency.kind == LatencyModel::Kind::kFixed ? latency.fixed_s : 1e-3 * out.wall_ms;
         out.apply_time_s = t + latency_s;
         pending = std::move(out);

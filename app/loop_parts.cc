@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -121,17 +122,36 @@ core::VfasTracker::CandidatePenalty SceneClearancePenalty(const planner::Collisi
       [&world](const Eigen::Isometry3d& T, double needed_m) { return world.ToolClearanceToStatic(T, needed_m); });
 }
 
+core::VfasTracker::CandidatePenalty ArmClearancePenalty(const planner::CollisionWorld& world,
+                                                        const ClearancePenaltySpec& spec, double pregrasp_offset_m,
+                                                        const ArmReference& reference) {
+  planner::IkOptions ik;  // a penalty, not a command: a tenth of a millimetre will do
+  ik.max_iterations = 30;
+  ik.position_tolerance_m = 1e-4;
+  ik.rotation_tolerance_rad = 1e-3;
+  return ClearancePenalty(spec, pregrasp_offset_m,
+                          [&world, &reference, ik](const Eigen::Isometry3d& T, double needed_m) {
+                            if (reference.q.size() == 0) return std::numeric_limits<double>::infinity();
+                            Eigen::VectorXd q = reference.q;
+                            if (!world.kinematics().SolveIkFrom(T, ik, &q)) return 0.0;
+                            return world.ArmClearance(q, needed_m);
+                          });
+}
+
 core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,
                                                    core::VfasTracker::CandidatePenalty b) {
   return [a = std::move(a), b = std::move(b)](const Eigen::Isometry3d& T) { return a(T) + b(T); };
 }
 
 core::VfasTracker::CandidatePenalty LoopCandidatePenalty(const LoopWrappers& wrappers, const TrackerSpec& tracker,
-                                                         double pregrasp_offset_m, bool with_human) {
+                                                         double pregrasp_offset_m, bool with_human,
+                                                         const planner::CollisionWorld& arm_world,
+                                                         const ArmReference& arm) {
   const planner::CollisionWorld& near = wrappers.world(true);
   core::VfasTracker::CandidatePenalty penalty =
-      SumOfPenalties(ObjectClearancePenalty(near, tracker.object_penalty, pregrasp_offset_m),
-                     SceneClearancePenalty(near, tracker.scene_penalty, pregrasp_offset_m));
+      SumOfPenalties(SumOfPenalties(ObjectClearancePenalty(near, tracker.object_penalty, pregrasp_offset_m),
+                                    SceneClearancePenalty(near, tracker.scene_penalty, pregrasp_offset_m)),
+                     ArmClearancePenalty(arm_world, tracker.arm_penalty, pregrasp_offset_m, arm));
   if (!with_human) return penalty;
   return SumOfPenalties(HumanClearancePenalty(wrappers.world(false), tracker.human_penalty, pregrasp_offset_m),
                         std::move(penalty));

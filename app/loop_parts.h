@@ -88,15 +88,36 @@ core::VfasTracker::CandidatePenalty ObjectClearancePenalty(const planner::Collis
 /// under a bowl is one the final approach stops short of until it times out.
 core::VfasTracker::CandidatePenalty SceneClearancePenalty(const planner::CollisionWorld& world,
                                                           const ClearancePenaltySpec& spec, double pregrasp_offset_m);
+/// The joints the arm penalty's inverse kinematics starts from: the loop sets them to the
+/// measured joints before each tracker step.
+struct ArmReference {
+  Eigen::VectorXd q;
+};
+/// The same for the arm's links before the tool (CollisionWorld::ArmClearance) against the
+/// static boxes and objects of `world` (the final approach's, which leaves the target out), the
+/// arm placed by local inverse kinematics from `reference` (Kinematics::SolveIkFrom: the branch
+/// the arm is on, the one the final approach's servo stays on). A grasp the arm's branch cannot
+/// reach, or reaches with the wrist on a neighbour's top, counts as no clearance: the planner
+/// would find only another branch, radians away, and swing the hand off the object. Before the
+/// loop sets `reference` (empty q) it is 0. `world` and `reference` must outlive the penalty,
+/// are read when the tracker steps, and serve one thread (the IK places the arm in the world's
+/// scratch).
+core::VfasTracker::CandidatePenalty ArmClearancePenalty(const planner::CollisionWorld& world,
+                                                        const ClearancePenaltySpec& spec, double pregrasp_offset_m,
+                                                        const ArmReference& reference);
 /// Two of them: their sum.
 core::VfasTracker::CandidatePenalty SumOfPenalties(core::VfasTracker::CandidatePenalty a,
                                                    core::VfasTracker::CandidatePenalty b);
 /// A loop's candidate penalties, as the twin episode and the live loop set them: the objects'
-/// and the static scene's (the near world of `wrappers`, which leaves the target out) and, with
-/// a person (`with_human`), the human's (the far world's capsules), summed. `wrappers` must
-/// outlive the penalty.
+/// and the static scene's (the near world of `wrappers`, which leaves the target out), the
+/// arm's (in `arm_world`, from `arm`) and, with a person (`with_human`), the human's (the far
+/// world's capsules), summed. Everything named must outlive the penalty; `arm_world` is the
+/// near world itself where the tracker steps on the loop's thread (the twin), its own copy of
+/// it where it steps on another (the live loop).
 core::VfasTracker::CandidatePenalty LoopCandidatePenalty(const LoopWrappers& wrappers, const TrackerSpec& tracker,
-                                                         double pregrasp_offset_m, bool with_human);
+                                                         double pregrasp_offset_m, bool with_human,
+                                                         const planner::CollisionWorld& arm_world,
+                                                         const ArmReference& arm);
 
 /// The motion predictor's feed-forward of the goal from the final approach on (the goal is the
 /// grasp the state machine last took from the tracker; Start again whenever it takes a new one):

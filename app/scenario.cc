@@ -500,7 +500,8 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
                             "filter_min_cutoff_hz", "filter_beta", "human_penalty",
                             "human_grasp_clearance_m", "human_pregrasp_clearance_m", "object_penalty",
                             "object_grasp_clearance_m", "object_pregrasp_clearance_m", "scene_penalty",
-                            "scene_grasp_clearance_m", "scene_pregrasp_clearance_m"});
+                            "scene_grasp_clearance_m", "scene_pregrasp_clearance_m", "arm_penalty",
+                            "arm_grasp_clearance_m", "arm_pregrasp_clearance_m"});
   TrackerSpec spec;
   core::VfasTrackerConfig& c = spec.config;
   const auto evaluator = map.Find("evaluator");
@@ -569,6 +570,7 @@ TrackerSpec ReadTracker(const YamlValue& value, const SearchDirs& search_dirs) {
   read_penalty("human", &spec.human_penalty);
   read_penalty("object", &spec.object_penalty);
   read_penalty("scene", &spec.scene_penalty);
+  read_penalty("arm", &spec.arm_penalty);
   if (const auto v = map.Find("num_draws")) c.sampler.nominal_draws = v->AsInt(Interval::Closed(1, 1000));
   if (const auto v = map.Find("translation_range_m")) {
     c.sampler.translation_range_m = v->AsDouble(Interval::Closed(0.0, 0.2));

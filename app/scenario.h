@@ -165,6 +165,9 @@ struct TrackerSpec {
   ClearancePenaltySpec object_penalty{1.0, 0.01, 0.02};
   /// Against the static scene (table, shelves, a turntable's disc), as object_penalty.
   ClearancePenaltySpec scene_penalty{1.0, 0.01, 0.02};
+  /// The arm's links before the tool (ArmClearancePenalty) against the static scene and the
+  /// objects, on the arm's branch from where it is: a wrist on a neighbour's top.
+  ClearancePenaltySpec arm_penalty{1.0, 0.01, 0.02};
 };
 
 /// Whether an episode starts as a handover or from a seed proposal.

@@ -176,21 +176,55 @@ BENCHMARK(BM_HumanClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
 // The tracker's candidate penalty near the target's neighbours (app::ObjectClearancePenalty)
 // for one Step's 49 candidates around a top-down grasp on a can between three neighbours
 // (boxes 2-4 cm from it, as in the tabletop scenes' clutter).
-void BM_ObjectClearancePenalty_49Candidates(benchmark::State& state) {
-  planner::CollisionWorld world(Panda());
+// A can at (0.55, 0, 0.05) between three neighbours, boxes 2-4 cm from it (the tabletop
+// scenes' clutter); returns the can's centre.
+Eigen::Vector3d AddCanBetweenNeighbours(planner::CollisionWorld* world) {
   const Eigen::Vector3d can(0.55, 0.0, 0.05);
   const Eigen::Vector3d offsets[] = {{0.09, 0.0, 0.0}, {-0.02, 0.10, 0.0}, {-0.03, -0.11, 0.0}};
   for (int k = 0; k < 3; ++k) {
     planner::Box box;
     box.T_base_box = Eigen::Translation3d(can + offsets[k]) * Eigen::AngleAxisd(0.4 * k, Eigen::Vector3d::UnitZ());
     box.size_m = {0.07, 0.07, 0.12};
-    world.SetObject(k + 1, box);
+    world->SetObject(k + 1, box);
   }
+  return can;
+}
+
+void BM_ObjectClearancePenalty_49Candidates(benchmark::State& state) {
+  planner::CollisionWorld world(Panda());
+  const Eigen::Vector3d can = AddCanBetweenNeighbours(&world);
   const auto penalty = app::ObjectClearancePenalty(world, app::TrackerSpec{}.object_penalty, 0.08);
   const Eigen::Matrix3d down = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
   ScoreCandidates(state, penalty, CandidatesAround(down, can + Eigen::Vector3d(0.0, 0.0, 0.04), 4));
 }
 BENCHMARK(BM_ObjectClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
+
+// The arm's candidate penalty (app::ArmClearancePenalty: local IK from the arm's joints to
+// the grasp, halfway back and the pre-grasp, then the clearance of link0-link6 to the objects
+// and boxes) for the same Step's 49 candidates on the can between its neighbours, on a table,
+// the arm at the seed's pre-grasp.
+void BM_ArmClearancePenalty_49Candidates(benchmark::State& state) {
+  planner::CollisionWorld world(Panda());
+  const Eigen::Vector3d can = AddCanBetweenNeighbours(&world);
+  planner::Box table;
+  table.T_base_box = Eigen::Translation3d(0.5, 0.0, -0.02);
+  table.size_m = {1.2, 1.6, 0.04};
+  world.AddStaticBox(table);
+  const Eigen::Matrix3d down = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Vector3d grasp = can + Eigen::Vector3d(0.0, 0.0, 0.04);
+  app::ArmReference reference;
+  reference.q = Ready();
+  Eigen::Isometry3d T_pregrasp = Eigen::Isometry3d::Identity();
+  T_pregrasp.linear() = down;
+  T_pregrasp.translation() = grasp + Eigen::Vector3d(0.0, 0.0, 0.08);
+  if (!Panda().SolveIkFrom(T_pregrasp, planner::IkOptions{}, &reference.q)) {
+    state.SkipWithError("no IK for the pre-grasp from the ready pose");
+    return;
+  }
+  const auto penalty = app::ArmClearancePenalty(world, app::TrackerSpec{}.arm_penalty, 0.08, reference);
+  ScoreCandidates(state, penalty, CandidatesAround(down, grasp, 4));
+}
+BENCHMARK(BM_ArmClearancePenalty_49Candidates)->Unit(benchmark::kMicrosecond);
 
 // The tracker's candidate penalty near the static scene (app::SceneClearancePenalty) for one
 // Step's 49 candidates around a rim grasp on a bowl riding a turntable: the table, the disc

@@ -574,8 +574,8 @@ bool CollisionWorld::IsMotionValid(const Eigen::Ref<const Eigen::VectorXd>& q0,
   return true;
 }
 
-ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double max_distance_m,
-                                                bool want_pair) const {
+ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double max_distance_m, bool want_pair,
+                                                bool arm_only) const {
   const Scene& scene = *scene_;
   Scratch& s = *scratch_;
   const auto& parts = scene.parts;
@@ -601,6 +601,7 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
   };
   for (std::size_t k = 0; k < parts.size(); ++k) {
     const RobotPart& part = parts[k];
+    if (arm_only && part.link >= tool_first_link_) continue;
     const int ki = static_cast<int>(k);
     const Eigen::Vector3d& a = s.a[k];
     const Eigen::Vector3d& b = s.b[k];
@@ -614,7 +615,7 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
       return [&] { return UnitFromTo(NearestOnSegment(o.a, o.b, centre), centre); };
     };
     auto away_from_box = [&](const EnvBox& box) { return [&] { return AwayFromBox(box, centre); }; };
-    if (!target_palm) {
+    if (!target_palm && !arm_only) {
       for (const EnvCapsule& h : scene.human) {
         if (AabbGap(s.aabb[k], h.aabb) >= best.distance_m) continue;
         offer(capsule_distance(h), ki, Kind::kHuman, h.id, away_from_capsule(h));
@@ -641,6 +642,7 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
       offer(box_distance(box), ki, Kind::kObject, box.id, away_from_box(box));
     }
   }
+  if (arm_only) return best;
   for (const auto& [i, j] : scene.self_pairs) {
     if (AabbGap(s.aabb[i], s.aabb[j]) >= best.distance_m) continue;
     const double d = CapsuleDistance(s.a[i], s.b[i], parts[i].radius, s.a[j], s.b[j], parts[j].radius);
@@ -652,13 +654,18 @@ ClearanceReport CollisionWorld::PlacedClearance(TargetContact contact, double ma
 double CollisionWorld::Clearance(const Eigen::Ref<const Eigen::VectorXd>& q, TargetContact contact,
                                  double max_distance_m) const {
   PlaceRobot(q);
-  return PlacedClearance(contact, max_distance_m, false).distance_m;
+  return PlacedClearance(contact, max_distance_m, false, false).distance_m;
+}
+
+double CollisionWorld::ArmClearance(const Eigen::Ref<const Eigen::VectorXd>& q, double max_distance_m) const {
+  PlaceRobot(q);
+  return PlacedClearance(TargetContact::kForbidden, max_distance_m, false, true).distance_m;
 }
 
 ClearanceReport CollisionWorld::ClearanceWithPair(const Eigen::Ref<const Eigen::VectorXd>& q,
                                                   TargetContact contact, double max_distance_m) const {
   PlaceRobot(q);
-  return PlacedClearance(contact, max_distance_m, true);
+  return PlacedClearance(contact, max_distance_m, true, false);
 }
 
 std::vector<Capsule> CollisionWorld::RobotCapsulesAt(const Eigen::Ref<const Eigen::VectorXd>& q) const {

@@ -173,6 +173,15 @@ class CollisionWorld final {
                                     TargetContact contact = TargetContact::kForbidden,
                                     double max_distance_m = std::numeric_limits<double>::infinity()) const;
 
+  /// Surface distance from the arm at `q`, its links before the tool's rigid body (for the
+  /// Panda link0 to link6; the static-exempt ones not against static boxes), to the nearest
+  /// static box or object, no margin, m; no human and no self pairs. Skips as Clearance above
+  /// `max_distance_m`. With the tool's own clearances (ToolClearanceTo*) it tells whether the
+  /// arm can be at a grasp at all: a wrist on a neighbour's top blocks the straight way down.
+  /// Throws as IsValid.
+  double ArmClearance(const Eigen::Ref<const Eigen::VectorXd>& q,
+                      double max_distance_m = std::numeric_limits<double>::infinity()) const;
+
   /// Surface distance from the tool's rigid body, placed with the tool frame (the Kinematics'
   /// tip) at `T_base_tool`, to the nearest human capsule, m; 0 when they overlap, infinity
   /// without a human. The tool's rigid body is every robot capsule on a link fixed to the tip
@@ -212,7 +221,8 @@ class CollisionWorld final {
   // (q) -> robot capsules in the base frame with their bounding boxes
   void PlaceRobot(const Eigen::Ref<const Eigen::VectorXd>& q) const;
   bool PlacedIsValid(TargetContact contact) const;
-  ClearanceReport PlacedClearance(TargetContact contact, double max_distance_m, bool want_pair) const;
+  // arm_only: the links before the tool against the static boxes and objects (ArmClearance)
+  ClearanceReport PlacedClearance(TargetContact contact, double max_distance_m, bool want_pair, bool arm_only) const;
   // min(max_distance_m, over the tool's capsules placed at T_base_tool of distance(tool, a, b,
   // best so far), a and b its ends in the base frame); clamped at 0; throws (naming `what`) on
   // a bad pose

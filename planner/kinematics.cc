@@ -289,6 +289,22 @@ bool Kinematics::Refine(const Eigen::Isometry3d& T_goal, const IkOptions& option
          e.tail<3>().norm() < options.rotation_tolerance_rad;
 }
 
+bool Kinematics::SolveIkFrom(const Eigen::Isometry3d& T_base_tip, const IkOptions& options, Eigen::VectorXd* q) const {
+  CheckRigid(T_base_tip, "Kinematics::SolveIkFrom: T_base_tip");
+  CheckJoints(*q, "Kinematics::SolveIkFrom: q");
+  if (options.max_iterations < 1 || !(options.position_tolerance_m > 0.0) || !(options.rotation_tolerance_rad > 0.0)) {
+    throw std::invalid_argument(
+        "Kinematics::SolveIkFrom: options need max_iterations >= 1 and positive tolerances, got " +
+        std::to_string(options.max_iterations) + ", " + std::to_string(options.position_tolerance_m) + ", " +
+        std::to_string(options.rotation_tolerance_rad));
+  }
+  JointVector v = *q;
+  for (int j = 0; j < num_joints(); ++j) v[j] = std::clamp(v[j], limits_.lower[j], limits_.upper[j]);
+  const bool converged = Refine(T_base_tip, options, &v);
+  *q = v;
+  return converged;
+}
+
 std::vector<IkSolution> Kinematics::SolveIk(const Eigen::Isometry3d& T_base_tip,
                                             std::span<const Eigen::VectorXd> seeds,
                                             const IkOptions& options,

@@ -127,6 +127,13 @@ class Kinematics final {
                                   const IkOptions& options = {},
                                   const std::function<bool(const Eigen::VectorXd&)>& accept = {}) const;
 
+  /// Local inverse kinematics: Levenberg–Marquardt from `*q` alone (no other seeds), projected
+  /// onto the joint limits at every step, in place. True when it converged within the options'
+  /// tolerances and iterations (num_random_seeds and max_solutions are not used); `*q` is the
+  /// last iterate either way. The solution on the branch `*q` is on, the one a servo from
+  /// there would reach, in microseconds. Throws as SolveIk.
+  bool SolveIkFrom(const Eigen::Isometry3d& T_base_tip, const IkOptions& options, Eigen::VectorXd* q) const;
+
   /// How far `q` is from the joint limits: the smallest over the joints of the distance to
   /// the nearer limit divided by half the range (1 at mid-range, 0 at a limit).
   double LimitScore(const Eigen::Ref<const Eigen::VectorXd>& q) const;

@@ -1,7 +1,7 @@
 // app/loop_parts: the tracker's candidate penalties (HumanClearancePenalty, and the same
 // against the objects and the static scene), on a planner collision world with a human capsule,
-// objects and boxes placed at known distances from the gripper, and a loop's sum of them
-// (LoopCandidatePenalty); the
+// objects and boxes placed at known distances from the gripper, the arm's on its branch
+// (ArmClearancePenalty), and a loop's sum of them (LoopCandidatePenalty); the
 // predictor's feed-forward of the final approach's goal (ApproachFeedForward).
 
 #include <span>
@@ -14,6 +14,7 @@
 #include "app/scenario.h"
 #include "planner/collision_world.h"
 #include "planner/kinematics.h"
+#include "tests/planner/planner_test_util.h"
 
 namespace vfas::app {
 namespace {
@@ -128,13 +129,55 @@ TEST_F(HumanClearancePenaltyTest, TheScenePenaltyScoresTheStaticBoxesOnly) {
   EXPECT_EQ(SceneClearancePenalty(world_, off, kPreGraspOffsetM)(T), 0.0);
 }
 
+TEST_F(HumanClearancePenaltyTest, TheArmPenaltyScoresTheWristOnTheArmsBranchAndNotTheTool) {
+  const ClearancePenaltySpec spec = TrackerSpec{}.arm_penalty;  // weight 1, 1 cm / 2 cm
+  ASSERT_DOUBLE_EQ(spec.weight, 1.0);
+  ArmReference reference;
+  const auto arm = ArmClearancePenalty(world_, spec, kPreGraspOffsetM, reference);
+  const Eigen::VectorXd ready = test::PandaReady();
+  const Eigen::Isometry3d T = kinematics_.ForwardKinematics(ready);  // straight down
+  const Eigen::Isometry3d T_link6 = kinematics_.T_base_link(ready, "panda_link6");
+  // a 1 cm sphere inside the wrist's capsule (link6, radius 5 cm) at the ready pose
+  const Eigen::Vector3d wrist = T_link6 * Eigen::Vector3d(0.0, 0.0, -0.03);
+  world_.SetObject(1, planner::Capsule{wrist, wrist, 0.01});
+  EXPECT_EQ(arm(T), 0.0) << "no reference joints yet";
+  reference.q = ready;
+  EXPECT_DOUBLE_EQ(arm(T), 1.0) << "the wrist on it at the grasp";
+  // 5 mm beside the wrist (link6's -x, away from link7): at least half the weight at the grasp
+  const Eigen::Vector3d beside = T_link6 * Eigen::Vector3d(-(0.05 + 0.005 + 0.01), 0.0, -0.03);
+  world_.SetObject(1, planner::Capsule{beside, beside, 0.01});
+  EXPECT_GE(arm(T), 0.5 - 1e-9);
+  EXPECT_LT(arm(T), 1.0);
+  // 30 cm away: nothing; nor does a sphere at the fingers count (the tool is the object
+  // penalty's), nor the person's capsules (the human penalty's)
+  const Eigen::Vector3d away = wrist + Eigen::Vector3d(0.0, 0.3, 0.0);
+  world_.SetObject(1, planner::Capsule{away, away, 0.01});
+  EXPECT_EQ(arm(T), 0.0);
+  world_.SetObject(2, planner::Capsule{T.translation(), T.translation(), 0.01});
+  EXPECT_GT(ObjectClearancePenalty(world_, TrackerSpec{}.object_penalty, kPreGraspOffsetM)(T), 0.9);
+  EXPECT_EQ(arm(T), 0.0);
+  world_.RemoveObject(2);
+  PutHumanAt(wrist);
+  EXPECT_EQ(arm(T), 0.0);
+  // a grasp the arm cannot reach from its branch: the whole weight; weight 0: off
+  Eigen::Isometry3d far = T;
+  far.translation() = Eigen::Vector3d(2.0, 0.0, 0.5);
+  EXPECT_DOUBLE_EQ(arm(far), 1.0);
+  ClearancePenaltySpec off = spec;
+  off.weight = 0.0;
+  EXPECT_EQ(ArmClearancePenalty(world_, off, kPreGraspOffsetM, reference)(far), 0.0);
+}
+
 TEST(LoopCandidatePenaltyTest, SumsTheObjectsAndTheSceneOfTheNearWorldAndThePersonOfTheFar) {
   const Scenario scenario =
       LoadScenarioFromString("objects:\n  - {name: can, model: can}\ntracker: {evaluator: geometric}\n", "p.yaml");
   const planner::Kinematics kinematics(MakeKinematicsConfig(scenario));
   LoopWrappers wrappers(kinematics, scenario, LatencyModel::Parse("fixed:40ms"));
-  const auto without_human = LoopCandidatePenalty(wrappers, scenario.tracker, kPreGraspOffsetM, false);
-  const auto with_human = LoopCandidatePenalty(wrappers, scenario.tracker, kPreGraspOffsetM, true);
+  const ArmReference arm;  // not set yet: the arm's penalty is 0 (ArmClearancePenaltyTest)
+  const auto without_human =
+      LoopCandidatePenalty(wrappers, scenario.tracker, kPreGraspOffsetM, false, wrappers.world(true), arm);
+  const auto with_human =
+      LoopCandidatePenalty(wrappers, scenario.tracker, kPreGraspOffsetM, true, wrappers.world(true), arm);
   const Eigen::Isometry3d T = Grasp();  // approaching along +x
   EXPECT_EQ(without_human(T), 0.0);
   EXPECT_EQ(with_human(T), 0.0);

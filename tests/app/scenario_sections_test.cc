@@ -69,6 +69,16 @@ TEST(ScenarioSectionsTest, HumanGripAndPenaltyKeys) {
   ExpectError(kCan + "tracker: {evaluator: geometric, scene_penalty: 11}\n", "tracker.scene_penalty", "out of range [0, 10]");
   ExpectError(kCan + "tracker: {evaluator: geometric, scene_pregrasp_clearance_m: 0}\n", "tracker.scene_pregrasp_clearance_m",
               "out of range (0, 0.5]");
+  // the arm's, on the same three keys
+  EXPECT_DOUBLE_EQ(defaults.tracker.arm_penalty.weight, 1.0);
+  EXPECT_DOUBLE_EQ(defaults.tracker.arm_penalty.grasp_clearance_m, 0.01);
+  EXPECT_DOUBLE_EQ(defaults.tracker.arm_penalty.pregrasp_clearance_m, 0.02);
+  const Scenario arm = LoadScenarioFromString(
+      kCan + "tracker: {evaluator: geometric, arm_penalty: 0, arm_pregrasp_clearance_m: 0.03}\n", "a.yaml");
+  EXPECT_DOUBLE_EQ(arm.tracker.arm_penalty.weight, 0.0);
+  EXPECT_DOUBLE_EQ(arm.tracker.arm_penalty.pregrasp_clearance_m, 0.03);
+  ExpectError(kCan + "tracker: {evaluator: geometric, arm_grasp_clearance_m: 0.6}\n", "tracker.arm_grasp_clearance_m",
+              "out of range (0, 0.5]");
 }
 
 TEST(ScenarioSectionsTest, TheScoresWeightsAreTrackerKeys) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -288,6 +289,47 @@ TEST_F(CollisionWorldTest, ToolClearanceToStaticMeasuresTheTableAndNotTheObjects
   Eigen::Isometry3d bad = T_ready;
   bad.translation().z() = std::nan("");
   EXPECT_THROW(world.ToolClearanceToStatic(bad), std::invalid_argument);
+}
+
+TEST_F(CollisionWorldTest, ArmClearanceMeasuresTheLinksBeforeTheToolAgainstObjectsAndBoxesOnly) {
+  CollisionWorld world(kinematics_);
+  const Eigen::VectorXd q = PandaReady();
+  EXPECT_TRUE(std::isinf(world.ArmClearance(q)));  // nothing to keep clear of
+  // a 1 cm sphere 1.5 cm beside the wrist's capsule (link6: centre (0, 0, -0.03), radius 5 cm),
+  // on the side away from link7 (link6's -x)
+  const Eigen::Isometry3d T_link6 = kinematics_.T_base_link(q, "panda_link6");
+  const Eigen::Vector3d beside = T_link6 * Eigen::Vector3d(-(0.05 + 0.015 + 0.01), 0.0, -0.03);
+  const Capsule sphere{beside, beside, 0.01};
+  world.SetObject(4, sphere);
+  EXPECT_NEAR(world.ArmClearance(q), 0.015, 1e-9);
+  EXPECT_NEAR(world.Clearance(q), 0.015, 1e-9);
+  EXPECT_GE(world.ArmClearance(q, 0.01), 0.01);  // capped
+  // the same sphere as a static box: measured too (the box's own FCL distance)
+  world.RemoveObject(4);
+  Box box;
+  box.size_m = {0.02, 0.02, 0.02};
+  box.T_base_box = Eigen::Translation3d(beside);
+  world.AddStaticBox(box);
+  EXPECT_NEAR(world.ArmClearance(q), 0.015, 1e-6);
+  world.ClearStaticBoxes();
+  // as a human capsule it is not the arm's to measure (the human penalty scores the person)
+  world.SetHumanCapsules(std::span(&sphere, 1));
+  EXPECT_TRUE(std::isinf(world.ArmClearance(q)));
+  EXPECT_NEAR(world.Clearance(q), 0.015, 1e-9);
+  world.SetHumanCapsules({});
+  // an object 3 cm under the TCP touches only the tool: the tool's clearance, not the arm's
+  const Eigen::Isometry3d T_tcp = kinematics_.ForwardKinematics(q);
+  const Eigen::Vector3d below = T_tcp * Eigen::Vector3d(0.0, 0.0, 0.03);
+  world.SetObject(5, Capsule{below, below, 0.005});
+  EXPECT_LT(world.ToolClearanceToObjects(T_tcp), 0.02);
+  EXPECT_GT(world.ArmClearance(q), 0.1);
+  // a wrist pushed into it: 0; a bad q throws
+  world.SetObject(4, Capsule{T_link6 * Eigen::Vector3d(0.0, 0.0, -0.03), T_link6 * Eigen::Vector3d(0.0, 0.0, -0.03), 0.01});
+  EXPECT_EQ(world.ArmClearance(q), 0.0);
+  Eigen::VectorXd bad = q;
+  bad[3] = std::nan("");
+  EXPECT_THROW(world.ArmClearance(bad), std::invalid_argument);
+  EXPECT_THROW(world.ArmClearance(Eigen::VectorXd::Zero(3)), std::invalid_argument);
 }
 
 TEST_F(CollisionWorldTest, TargetMayEnterBetweenTheFingersOnlyWhenAllowed) {

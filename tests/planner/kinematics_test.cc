@@ -143,6 +143,45 @@ TEST(KinematicsTest, IkFromTheTrueSeedReturnsItAndPrefersMidRange) {
   EXPECT_DOUBLE_EQ(kinematics.LimitScore(kinematics.limits().upper), 0.0);
 }
 
+TEST(KinematicsTest, LocalIkStaysOnTheBranchItStartsFrom) {
+  const Kinematics kinematics;
+  const Eigen::VectorXd ready = test::PandaReady();
+  // 3 cm down and 10 degrees about the approach from the ready pose: a nearby solution
+  const Eigen::Isometry3d T = Eigen::Translation3d(0.0, 0.0, -0.03) * kinematics.ForwardKinematics(ready) *
+                              Eigen::AngleAxisd(10.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ());
+  Eigen::VectorXd q = ready;
+  ASSERT_TRUE(kinematics.SolveIkFrom(T, IkOptions{}, &q));
+  const Eigen::Matrix<double, 6, 1> e = PoseError(kinematics.ForwardKinematics(q), T);
+  EXPECT_LT(e.head<3>().norm(), 1e-7);
+  EXPECT_LT(e.tail<3>().norm(), 1e-6);
+  EXPECT_LT((q - ready).cwiseAbs().maxCoeff(), 0.3) << (q - ready).transpose();
+  // the same pose from the other elbow (joint 1 turned half a turn, the shoulder flipped): the
+  // solution it finds is on that branch, radians away from the first
+  Eigen::VectorXd flipped = q;
+  flipped[0] += (flipped[0] > 0.0 ? -1.0 : 1.0) * 2.5;
+  flipped[1] = -flipped[1];
+  Eigen::VectorXd other = flipped;
+  ASSERT_TRUE(kinematics.SolveIkFrom(T, IkOptions{}, &other));
+  EXPECT_GT((other - q).norm(), 1.0) << other.transpose();
+  EXPECT_LT(PoseError(kinematics.ForwardKinematics(other), T).head<3>().norm(), 1e-7);
+  // out of reach: not converged, the last iterate within the limits; bad input throws naming it
+  Eigen::VectorXd far_q = ready;
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() = Eigen::Vector3d(2.0, 0.0, 0.5);
+  EXPECT_FALSE(kinematics.SolveIkFrom(far, IkOptions{}, &far_q));
+  for (int j = 0; j < 7; ++j) {
+    EXPECT_GE(far_q[j], kinematics.limits().lower[j]);
+    EXPECT_LE(far_q[j], kinematics.limits().upper[j]);
+  }
+  Eigen::VectorXd nan_q = ready;
+  nan_q[4] = std::nan("");
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { kinematics.SolveIkFrom(T, IkOptions{}, &nan_q); },
+                                                       {"SolveIkFrom", "q"}));
+  IkOptions no_iterations;
+  no_iterations.max_iterations = 0;
+  EXPECT_THROW(kinematics.SolveIkFrom(T, no_iterations, &q), std::invalid_argument);
+}
+
 TEST(KinematicsTest, UnreachablePoseHasNoSolution) {
   const Kinematics kinematics;
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
