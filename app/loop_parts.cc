@@ -133,7 +133,11 @@ core::VfasTracker::CandidatePenalty ArmClearancePenalty(const planner::Collision
                           [&world, &reference, ik](const Eigen::Isometry3d& T, double needed_m) {
                             if (reference.q.size() == 0) return std::numeric_limits<double>::infinity();
                             Eigen::VectorXd q = reference.q;
-                            if (!world.kinematics().SolveIkFrom(T, ik, &q)) return 0.0;
+                            // not reached from here (far, or past a limit): the planner's to find
+                            // a way; counting it as blocked only reshuffled reachable grasps
+                            if (!world.kinematics().SolveIkFrom(T, ik, &q)) {
+                              return std::numeric_limits<double>::infinity();
+                            }
                             return world.ArmClearance(q, needed_m);
                           });
 }

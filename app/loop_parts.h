@@ -96,10 +96,12 @@ struct ArmReference {
 /// The same for the arm's links before the tool (CollisionWorld::ArmClearance) against the
 /// static boxes and objects of `world` (the final approach's, which leaves the target out), the
 /// arm placed by local inverse kinematics from `reference` (Kinematics::SolveIkFrom: the branch
-/// the arm is on, the one the final approach's servo stays on). A grasp the arm's branch cannot
-/// reach, or reaches with the wrist on a neighbour's top, counts as no clearance: the planner
-/// would find only another branch, radians away, and swing the hand off the object. Before the
-/// loop sets `reference` (empty q) it is 0. `world` and `reference` must outlive the penalty,
+/// the arm is on, the one the final approach's servo stays on). A grasp that branch reaches
+/// only with the wrist on a neighbour's top loses: the planner would find only another branch,
+/// radians away, and swing the hand off the object. A pose the local IK does not converge to
+/// (far from the joints, or past a limit) is not penalised: the planner may still reach it, and
+/// scoring it as blocked reshuffled reachable grasps (turntable bottles). Before the loop sets
+/// `reference` (empty q) it is 0. `world` and `reference` must outlive the penalty,
 /// are read when the tracker steps, and serve one thread (the IK places the arm in the world's
 /// scratch).
 core::VfasTracker::CandidatePenalty ArmClearancePenalty(const planner::CollisionWorld& world,

@@ -159,13 +159,17 @@ TEST_F(HumanClearancePenaltyTest, TheArmPenaltyScoresTheWristOnTheArmsBranchAndN
   world_.RemoveObject(2);
   PutHumanAt(wrist);
   EXPECT_EQ(arm(T), 0.0);
-  // a grasp the arm cannot reach from its branch: the whole weight; weight 0: off
+  // a pose the local IK does not reach is the planner's to find a way to: no penalty, even with
+  // the wrist's sphere back in place; weight 0: off
+  world_.SetHumanCapsules({});
+  world_.SetObject(1, planner::Capsule{wrist, wrist, 0.01});
   Eigen::Isometry3d far = T;
   far.translation() = Eigen::Vector3d(2.0, 0.0, 0.5);
-  EXPECT_DOUBLE_EQ(arm(far), 1.0);
+  EXPECT_EQ(arm(far), 0.0);
+  EXPECT_DOUBLE_EQ(arm(T), 1.0);
   ClearancePenaltySpec off = spec;
   off.weight = 0.0;
-  EXPECT_EQ(ArmClearancePenalty(world_, off, kPreGraspOffsetM, reference)(far), 0.0);
+  EXPECT_EQ(ArmClearancePenalty(world_, off, kPreGraspOffsetM, reference)(T), 0.0);
 }
 
 TEST(LoopCandidatePenaltyTest, SumsTheObjectsAndTheSceneOfTheNearWorldAndThePersonOfTheFar) {
