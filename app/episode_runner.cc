@@ -644,7 +644,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
           p.frame = hw::QuantizeFrame(p.frame, recorder_config.depth_scale);
           T_base_seed = hw::QuantizePose(T_base_seed);
         }
-        arm_reference.q = robot.ReadState().q;
+        arm_reference.q = robot.q();
         const Clock::time_point step_start = Clock::now();
         p.result = tracker.Step(p.frame, T_base_seed);
         const double wall_ms = MillisecondsSince(step_start);
