@@ -87,6 +87,14 @@ Command AddDatasetCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--jobs,-j", c.jobs, "worker threads (objects are spread over them)")->capture_default_str();
   cmd->add_option("--shard-size", c.shard_size, "samples per shard file")->capture_default_str();
+  cmd->add_option("--label-gravity", c.labeler.gravity_mps2,
+                  "the labelled object's weight from the close on, m/s^2, along its own -z (0: weightless)")
+      ->capture_default_str();
+  cmd->add_option("--label-hang", c.labeler.hang_s, "held still under that weight after the shake, s")
+      ->capture_default_str();
+  cmd->add_option("--label-max-slip", c.labeler.max_slip_m,
+                  "the object moved this far in the hand: slipped, m (inf: only a lost finger contact)")
+      ->capture_default_str();
   cmd->add_flag("--overwrite", args->overwrite, "replace a dataset already in the output folder");
   return {cmd, [args] { return RunDatasetCommand(*args); }};
 }

@@ -103,7 +103,14 @@ class Shaker final : public PhysicsListener {
     t0_s_ = t_s;
   }
 
+  /// From now on the object also feels `g_world` (m/s², world frame; zero: none).
+  void SetGravity(const Eigen::Vector3d& g_world) { g_world_ = g_world; }
+
   void BeforeStep(double t_s, double /*dt_s*/) override {
+    if (!g_world_.isZero()) {
+      body_->activate(true);
+      body_->applyCentralForce(ToBullet(Eigen::Vector3d(g_world_ / body_->getInvMass())));
+    }
     if (phase_ < 0) return;
     const double c = std::cos(2.0 * std::numbers::pi * (t_s - t0_s_) / config_.shake_period_s);
     const Eigen::Vector3d axis = T_world_tcp_.linear().col(phase_ % 3 == 0 ? 2 : phase_ % 3 - 1);
@@ -130,6 +137,7 @@ class Shaker final : public PhysicsListener {
   Eigen::Isometry3d T_world_tcp_;
   int phase_ = -1;
   double t0_s_ = 0.0;
+  Eigen::Vector3d g_world_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace
@@ -175,6 +183,9 @@ void GraspLabelerConfig::Validate() const {
   Require(std::isfinite(settle_s) && settle_s >= 0.0, "settle_s", settle_s, ">= 0");
   Require(std::isfinite(contact_distance_m) && contact_distance_m >= 0.0, "contact_distance_m",
           contact_distance_m, ">= 0");
+  Require(std::isfinite(gravity_mps2) && gravity_mps2 >= 0.0, "gravity_mps2", gravity_mps2, ">= 0");
+  Require(std::isfinite(hang_s) && hang_s >= 0.0, "hang_s", hang_s, ">= 0");
+  Require(max_slip_m > 0.0, "max_slip_m", max_slip_m, "> 0 (+inf: no limit)");
 }
 
 GraspLabeler::GraspLabeler(ObjectModel object, const GraspLabelerConfig& config)
@@ -245,16 +256,25 @@ GraspLabel GraspLabeler::Label(const Eigen::Isometry3d& T_object_grasp) const {
   // (held) -> shaken, phase by phase, both fingers checked after each
   Shaker shaker(config_, object.body(), T_world_tcp);
   world.AddListener(&shaker);
+  // the object's weight from here on, towards its own -z as placed (an upright object lifted)
+  if (config_.gravity_mps2 > 0.0) {
+    shaker.SetGravity(-config_.gravity_mps2 * object.T_world_object().linear().col(2));
+  }
+  const Eigen::Isometry3d T_tcp_object_held = T_world_tcp.inverse() * object.T_world_object();
+  const auto slipped = [&] {
+    const Eigen::Isometry3d T_tcp_object = T_world_tcp.inverse() * object.T_world_object();
+    return (T_tcp_object.translation() - T_tcp_object_held.translation()).norm() > config_.max_slip_m;
+  };
   label.outcome = GraspOutcome::kSuccess;
-  for (int phase = 0; phase <= kNumShakePhases; ++phase) {
+  for (int phase = 0; phase <= kNumShakePhases + 1; ++phase) {
     if (phase < kNumShakePhases) {
       shaker.Start(phase, world.time_s());
       world.StepFor(config_.shake_period_s);
     } else {
       shaker.Start(-1, world.time_s());
-      world.StepFor(config_.settle_s);
+      world.StepFor(phase == kNumShakePhases ? config_.settle_s : config_.hang_s);
     }
-    if (!holding()) {
+    if (!holding() || slipped()) {
       label.outcome = GraspOutcome::kSlipped;
       label.shake_phase_lost = phase;
       break;

@@ -3,7 +3,8 @@
 /// @file
 /// Grasp labels from physics, ACRONYM-style, in the twin's own Bullet physics.
 ///
-/// Each grasp is labelled in a fresh world without gravity that holds only a free object and
+/// Each grasp is labelled in a fresh world (its gravity off: the object's weight is a load applied
+/// in step 5) that holds only a free object and
 /// the Franka Hand (assets/panda/panda_hand.urdf: the hand, its two fingers and the wrist
 /// camera of panda.urdf, as a fixed-base multibody whose base frame is the world frame):
 ///
@@ -31,14 +32,19 @@
 ///     B = 80 rad/s², T = 0.1 s) a linear phase moves the hand 2AT²/(4π²) = 1.0 cm and back, an
 ///     angular phase turns it 2.3° and back; peak loads are 2 g along each axis, and 8 m/s²
 ///     (0.8 g) on a centre of mass 10 cm from the TCP when turning;
-///  6. judge: after each phase and after settle_s at the end, both fingers must still touch the
-///     object (within contact_distance_m): else kSlipped (at the first phase that lost it);
-///     kSuccess when they still do at the end.
+///     From the end of the close the object also carries its weight (gravity_mps2 along its own
+///     −z as placed, i.e. upright, the way a lifted or handed-over object hangs), under the shake
+///     and then held still for settle_s and hang_s;
+///  6. judge: after each phase, the settle and the hang, both fingers must still touch the
+///     object (within contact_distance_m) and the object must not have moved more than
+///     max_slip_m in the hand since the close: else kSlipped (at the first phase that failed:
+///     0..5 the shake, 6 the settle, 7 the hang); kSuccess when neither happened.
 ///
 /// Labels are deterministic: a fresh world per grasp, so a label depends only on the object, the
 /// grasp and the configuration, never on which grasps were labelled before or on which thread.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -80,6 +86,17 @@ struct GraspLabelerConfig {
   double shake_period_s = 0.1;           ///< T of every shake phase, s
   double settle_s = 0.05;                ///< held still after the last phase, s
   double contact_distance_m = 0.001;     ///< a finger within this of the object touches it, m
+  /// The object's weight from the close on, m/s², towards its own −z as placed: the way an
+  /// upright object hangs once lifted or let go by a person (0: weightless, what the shipped
+  /// weights were trained on; `vfas dataset --label-gravity 9.81`). The shake's loads add to it.
+  double gravity_mps2 = 0.0;
+  double hang_s = 0.0;  ///< held still (under gravity_mps2) after the settle, s
+  /// The object moved this far in the hand (its origin in the TCP frame, from the end of the
+  /// close) by the end of any phase: kSlipped, m (+infinity: only a lost finger contact
+  /// counts). Bullet's friction creeps under a sustained load: a mustard bottle pinched on its
+  /// shoulder slides down the taper with both fingers still touching it, and falls out of the
+  /// twin's gripper half a second after a person lets go (tests/twin/grasp_labeler_test.cc).
+  double max_slip_m = std::numeric_limits<double>::infinity();
 
   /// Throws std::invalid_argument naming the offending field and value.
   void Validate() const;
@@ -91,7 +108,7 @@ struct GraspLabel {
   bool success() const { return outcome == GraspOutcome::kSuccess; }
   double preclosed_width_m = 0.0;  ///< finger opening the close started from, m
   double closed_width_m = 0.0;     ///< finger opening when the close stopped, m (0 if not closed)
-  int shake_phase_lost = -1;       ///< kSlipped: the phase (0..5, 6 = settle) that lost a finger
+  int shake_phase_lost = -1;       ///< kSlipped: the phase that failed (0..5 shake, 6 settle, 7 hang)
   double simulated_s = 0.0;        ///< physics time simulated for this label, s
 };
 

@@ -178,6 +178,9 @@ TEST(DatasetBuilderTest, CommandLineRejectsBadArgumentsWithExitTwo) {
   r = RunVfas("dataset --out " + dir.string() + " --objects everything");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("everything"), std::string::npos) << r.output;
+  r = RunVfas("dataset --out " + dir.string() + " --label-max-slip 0");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("max_slip_m"), std::string::npos) << r.output;
   r = RunVfas("dataset --help");
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.output.find("--grasps-per-object"), std::string::npos) << r.output;
@@ -188,11 +191,18 @@ TEST(DatasetBuilderTest, CommandLineRejectsBadArgumentsWithExitTwo) {
 TEST(DatasetBuilderTest, CommandLineWritesADataset) {
   const fs::path dir = TempDir("cli_run");
   const CliResult r = RunVfas("dataset --out " + dir.string() +
-                              " --objects procedural --num-objects 1 --grasps-per-object 2 --seed 3 --jobs 1");
+                              " --objects procedural --num-objects 1 --grasps-per-object 2 --seed 3 --jobs 1"
+                              " --label-gravity 9.81 --label-hang 0.2 --label-max-slip 0.01");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("object 1/1 done"), std::string::npos) << r.output;
   const core::GraspDataset data = core::LoadGraspDataset(dir);
   EXPECT_GT(data.size(), 0);
+  // the labeller's settings are in the summary
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json labeler = nlohmann::json::parse(in)["config"]["labeler"];
+  EXPECT_DOUBLE_EQ(labeler["gravity_mps2"].get<double>(), 9.81);
+  EXPECT_DOUBLE_EQ(labeler["hang_s"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(labeler["max_slip_m"].get<double>(), 0.01);
   fs::remove_all(dir);
 }
 

@@ -5,8 +5,10 @@
 #include "twin/grasp_labeler.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -95,6 +97,39 @@ TEST(GraspLabelerTest, ShakeBeyondWhatFrictionHoldsMakesTheObjectSlip) {
   EXPECT_GE(label.shake_phase_lost, 0);
 }
 
+// A handover's grasp of the mustard (the episode handover_mustard, participant p4, seed 1 at a
+// fixed 20 ms: the person let go, the lifted bottle fell out 0.5 s later). The TCP in the
+// bottle's frame, closing across its 67 mm side, approaching 42° from above; `along_mm` moves
+// it along the approach from where that episode's tracker aimed (z 154 mm; the body's straight
+// sides end at 150 mm, the shoulder tapers to the cap at 168 mm).
+Isometry3d MustardShoulderGrasp(double along_mm) {
+  const Vector3d y = Vector3d(-0.19, -0.98, 0.07).normalized();
+  const Vector3d x = y.cross(Vector3d(0.72, -0.19, -0.67)).normalized();
+  Isometry3d T = Isometry3d::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = y;
+  T.linear().col(2) = x.cross(y);
+  T.translation() = Vector3d(0.0, 0.0, 0.154) + 1e-3 * along_mm * T.linear().col(2);
+  return T;
+}
+
+TEST(GraspLabelerTest, UnderItsWeightABottlePinchedOnItsShoulderSlipsOutAndOneHeldByItsBodyDoesNot) {
+  GraspLabelerConfig weighed;  // as `vfas dataset --label-gravity 9.81 --label-hang 0.3 --label-max-slip 0.01`
+  weighed.gravity_mps2 = 9.81;
+  weighed.hang_s = 0.3;
+  weighed.max_slip_m = 0.01;
+  const GraspLabeler labeler(MakeCatalogObject("mustard"), weighed);
+  // where that episode's fingers closed, 8 mm short of the aim: the pads on the taper
+  const GraspLabel shoulder = labeler.Label(MustardShoulderGrasp(-8.0));
+  EXPECT_EQ(shoulder.outcome, GraspOutcome::kSlipped) << to_string(shoulder.outcome);
+  // 4 mm deeper than the aim, the pads mostly on the straight sides
+  const GraspLabel body = labeler.Label(MustardShoulderGrasp(4.0));
+  EXPECT_EQ(body.outcome, GraspOutcome::kSuccess) << to_string(body.outcome);
+  // weightless and judged by finger contact alone (the defaults), the shoulder grasp passes
+  EXPECT_EQ(GraspLabeler(MakeCatalogObject("mustard")).Label(MustardShoulderGrasp(-8.0)).outcome,
+            GraspOutcome::kSuccess);
+}
+
 TEST(GraspLabelerTest, LabelsAreIdenticalRepeatedAndOnAnyNumberOfThreads) {
   const GraspLabeler labeler(TestBox());
   std::vector<Isometry3d> grasps;
@@ -123,6 +158,15 @@ TEST(GraspLabelerTest, BadConfigurationNamesTheField) {
   EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>(
       [&] { const GraspLabeler labeler(TestBox(), config); },
       {"grasp_force_n"}));
+  for (const auto& [field, set] : std::vector<std::pair<std::string, void (*)(GraspLabelerConfig&)>>{
+           {"gravity_mps2", [](GraspLabelerConfig& c) { c.gravity_mps2 = -1.0; }},
+           {"hang_s", [](GraspLabelerConfig& c) { c.hang_s = NAN; }},
+           {"max_slip_m", [](GraspLabelerConfig& c) { c.max_slip_m = 0.0; }}}) {
+    GraspLabelerConfig bad;
+    set(bad);
+    EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { const GraspLabeler labeler(TestBox(), bad); },
+                                                         {field}));
+  }
   ObjectModel empty = TestBox();
   empty.collision.clear();
   EXPECT_THROW(GraspLabeler{empty}, std::invalid_argument);
