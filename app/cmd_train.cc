@@ -32,6 +32,7 @@ std::string CanonicalCommand(const TrainArgs& a) {
     << " --val-grasps " << c.val_grasp_fraction << " --lr " << c.learning_rate << " --final-lr "
     << c.final_learning_rate << " --point-noise " << c.point_noise_m << " --dropout " << c.max_point_dropout
     << " --threads " << c.num_threads;
+  if (!c.init_path.empty()) s << " --init " << c.init_path.string();
   return s.str();
 }
 
@@ -96,6 +97,9 @@ Command AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--dropout", c.max_point_dropout, "largest share of a crop's points dropped at random")
       ->capture_default_str();
+  cmd->add_option("--init", c.init_path,
+                  "weights to start from (fine-tuning; same --arch), e.g. the shipped model on relabelled data")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--threads", c.num_threads, "torch intra-op threads")->capture_default_str();
   cmd->add_option("--log-every", c.log_every_batches, "a progress line every this many batches")
       ->capture_default_str();

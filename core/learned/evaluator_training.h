@@ -64,6 +64,9 @@ struct EvaluatorTrainingConfig {
   /// BLAS's own threads whatever this is (OpenBLAS: one per core), and torch's OpenMP workers
   /// spin while they do: on the 2-core machine 1 trained at ~85 samples/s, 2 at ~18.
   int num_threads = 1;
+  /// Weights to start from (fine-tuning, e.g. on relabelled data; empty: a fresh
+  /// initialisation). The file's architecture must be `arch`.
+  std::filesystem::path init_path;
   /// Written after every epoch (the latest model; empty: not written).
   std::filesystem::path out_path;
   /// Provenance stored in the weights file under "command" (e.g. the command line).

@@ -91,6 +91,46 @@ TEST_F(EvaluatorTrainingTest, TinyEndToEndLossFallsAndHeldOutAccuracyBeatsChance
   EXPECT_DOUBLE_EQ(again.auc, held.auc);
 }
 
+TEST_F(EvaluatorTrainingTest, FineTuningStartsFromTheGivenWeights) {
+  synthetic::WriteBoxDataset(dir_ / "data", 480, 6, 128, 3);
+  const GraspDataset data = LoadGraspDataset(dir_ / "data");
+  EvaluatorTrainingConfig config;
+  config.arch = synthetic::TinyConfig();
+  config.epochs = 6;
+  config.batch_size = 16;
+  config.learning_rate = 3e-3;
+  config.final_learning_rate = 3e-4;
+  config.held_out_objects = 2;
+  config.log_every_batches = 0;
+  config.out_path = dir_ / "trained.pt";
+  const double trained_auc = TrainEvaluator(data, config, nullptr).epochs.back().held_out.auc;
+  ASSERT_GT(trained_auc, 0.75);
+
+  // one epoch that can hardly move the weights: from the trained ones it scores as they do,
+  // from a fresh initialisation it does not
+  EvaluatorTrainingConfig still = config;
+  still.epochs = 1;
+  still.learning_rate = 1e-12;
+  still.final_learning_rate = 1e-12;
+  still.out_path = dir_ / "tuned.pt";
+  still.init_path = dir_ / "trained.pt";
+  std::ostringstream log;
+  const TrainingResult tuned = TrainEvaluator(data, still, &log);
+  EXPECT_NEAR(tuned.epochs.back().held_out.auc, trained_auc, 0.03);
+  EXPECT_THAT(log.str(), ::testing::Not(HasSubstr("warning")));  // the same split held out the same objects
+  LearnedEvaluator written(still.out_path);
+  EXPECT_THAT(written.info().training_json, HasSubstr("trained.pt"));  // the start is recorded
+  still.init_path.clear();
+  EXPECT_LT(TrainEvaluator(data, still, nullptr).epochs.back().held_out.auc, trained_auc - 0.1);
+
+  // the start must be of the architecture being trained
+  EvaluatorTrainingConfig other = still;
+  other.init_path = dir_ / "trained.pt";
+  other.arch = PointNetEvaluatorConfig::Small();
+  EXPECT_TRUE(ThrowsWithMessage<std::invalid_argument>([&] { TrainEvaluator(data, other, nullptr); },
+                                                       {"trained.pt", "architecture"}));
+}
+
 TEST_F(EvaluatorTrainingTest, RejectsBadSettingsNamingTheField) {
   EvaluatorTrainingConfig config;
   config.batch_size = 1;
