@@ -282,6 +282,7 @@ struct PendingResult {
   std::int64_t apply_step = 0;
   double latency_s = 0.0;
   double capture_time_s = 0.0;
+  Eigen::Isometry3d T_base_target = Eigen::Isometry3d::Identity();  // the judged object, true pose at capture
 };
 
 nlohmann::json ProposalJson(const SeedProposalResult& r) {
@@ -612,6 +613,9 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
                                   {"seed", PoseJson(r.T_base_seed)},
                                   {"best", PoseJson(r.T_base_grasp)},
                                   {"tcp", PoseJson(tcp())},
+                                  {"target_at_capture", PoseJson(pending->T_base_target)},
+                                  {"goal", PoseJson(command.T_base_goal)},
+                                  {"wrapper", std::string(planner::to_string(last_wrapper_status))},
                                   {"timings_ms", TimingsJson(r.timings)}};
           trace["velocity_mps"] = r.motion.valid ? nlohmann::json({r.motion.v_base_mps.x(), r.motion.v_base_mps.y(),
                                                                    r.motion.v_base_mps.z()})
@@ -633,6 +637,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         p.frame = wrist.Capture();
         self_filter.Apply(tcp(), gripper.ReadState().width_m, &p.frame);
         p.capture_time_s = t;
+        p.T_base_target = robot.T_world_base().inverse() * target.T_world_object();
         Eigen::Isometry3d T_base_seed = machine.seed();
         if (predicting && machine.phase() != GraspPhase::kHandoverInit) {
           T_base_seed.translation() += predictor.Velocity(t) * (t - last_apply_time_s);

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
@@ -79,7 +80,26 @@ TEST(EpisodeRunnerTest, ShortHandoverSucceedsAndIsReproducible) {
   ASSERT_GT(a["traces"].size(), 10u);
   for (const nlohmann::json& trace : a["traces"]) {
     EXPECT_NEAR(trace["t_apply_s"].get<double>() - trace["t_capture_s"].get<double>(), 0.05, 1e-9);
+    EXPECT_TRUE(trace["goal"]["xyz"].is_array());
+    EXPECT_TRUE(trace["wrapper"].is_string());
   }
+  // the target's true pose at each capture: once lifted, it moves with the hand
+  const auto xyz = [](const nlohmann::json& pose) {
+    return Eigen::Vector3d(pose["xyz"][0].get<double>(), pose["xyz"][1].get<double>(), pose["xyz"][2].get<double>());
+  };
+  std::vector<const nlohmann::json*> lifting;
+  for (const nlohmann::json& trace : a["traces"]) {
+    if (trace["phase_before"] == "lifting") lifting.push_back(&trace);
+  }
+  ASSERT_GE(lifting.size(), 2u);
+  const nlohmann::json& first = *lifting.front();
+  const nlohmann::json& last = *lifting.back();
+  // (the TCP is read when the result applies, 50 ms after the capture: compare displacements)
+  const Eigen::Vector3d hand_moved = xyz(last["tcp"]) - xyz(first["tcp"]);
+  const Eigen::Vector3d target_moved = xyz(last["target_at_capture"]) - xyz(first["target_at_capture"]);
+  EXPECT_GT(hand_moved.norm(), 0.02);
+  EXPECT_LT((target_moved - hand_moved).norm(), 0.3 * hand_moved.norm())
+      << "hand " << hand_moved.transpose() << ", target " << target_moved.transpose();
   const nlohmann::json b = RunEpisode(scenario, Deterministic());
   ExpectSameEpisode(a, b);
 }
