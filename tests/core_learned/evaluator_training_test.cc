@@ -56,9 +56,8 @@ TEST_F(EvaluatorTrainingTest, SplitHoldsOutWholeObjectsReproducibly) {
   EXPECT_THROW(SplitByObject(data, 5, 0.1, 1), std::invalid_argument);
 }
 
-TEST_F(EvaluatorTrainingTest, TinyEndToEndLossFallsAndHeldOutAccuracyBeatsChance) {
-  synthetic::WriteBoxDataset(dir_ / "data", 480, 6, 128, 3);
-  const GraspDataset data = LoadGraspDataset(dir_ / "data");
+/// Six epochs of the tiny network on the synthetic boxes, two objects held out, written to `out`.
+EvaluatorTrainingConfig TinyTraining(const fs::path& out) {
   EvaluatorTrainingConfig config;
   config.arch = synthetic::TinyConfig();
   config.epochs = 6;
@@ -67,8 +66,15 @@ TEST_F(EvaluatorTrainingTest, TinyEndToEndLossFallsAndHeldOutAccuracyBeatsChance
   config.final_learning_rate = 3e-4;
   config.held_out_objects = 2;
   config.val_grasp_fraction = 0.1;
+  config.out_path = out;
+  return config;
+}
+
+TEST_F(EvaluatorTrainingTest, TinyEndToEndLossFallsAndHeldOutAccuracyBeatsChance) {
+  synthetic::WriteBoxDataset(dir_ / "data", 480, 6, 128, 3);
+  const GraspDataset data = LoadGraspDataset(dir_ / "data");
+  EvaluatorTrainingConfig config = TinyTraining(dir_ / "model.pt");
   config.log_every_batches = 10;
-  config.out_path = dir_ / "model.pt";
   config.command = "test";
   std::ostringstream log;
   const TrainingResult result = TrainEvaluator(data, config, &log);
@@ -94,15 +100,8 @@ TEST_F(EvaluatorTrainingTest, TinyEndToEndLossFallsAndHeldOutAccuracyBeatsChance
 TEST_F(EvaluatorTrainingTest, FineTuningStartsFromTheGivenWeights) {
   synthetic::WriteBoxDataset(dir_ / "data", 480, 6, 128, 3);
   const GraspDataset data = LoadGraspDataset(dir_ / "data");
-  EvaluatorTrainingConfig config;
-  config.arch = synthetic::TinyConfig();
-  config.epochs = 6;
-  config.batch_size = 16;
-  config.learning_rate = 3e-3;
-  config.final_learning_rate = 3e-4;
-  config.held_out_objects = 2;
+  EvaluatorTrainingConfig config = TinyTraining(dir_ / "trained.pt");
   config.log_every_batches = 0;
-  config.out_path = dir_ / "trained.pt";
   const double trained_auc = TrainEvaluator(data, config, nullptr).epochs.back().held_out.auc;
   ASSERT_GT(trained_auc, 0.75);
 
