@@ -3,10 +3,10 @@
 /// @file
 /// Grasp labels from physics, ACRONYM-style, in the twin's own Bullet physics.
 ///
-/// Each grasp is labelled in a fresh world (its gravity off: the object's weight is a load applied
-/// in step 5) that holds only a free object and
-/// the Franka Hand (assets/panda/panda_hand.urdf: the hand, its two fingers and the wrist
-/// camera of panda.urdf, as a fixed-base multibody whose base frame is the world frame):
+/// Each grasp is labelled in a fresh world without gravity (the object's weight, when asked
+/// for, is a load of step 5) that holds only a free object and the Franka Hand
+/// (assets/panda/panda_hand.urdf: the hand, its two fingers and the wrist camera of panda.urdf,
+/// as a fixed-base multibody whose base frame is the world frame):
 ///
 ///  1. place: the object so that the hand's TCP (panda_hand_tcp) is at the grasp pose, the
 ///     fingers fully open (80 mm);
