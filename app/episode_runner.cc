@@ -470,6 +470,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
   int iterations = 0;
 
   const auto tcp = [&robot] { return robot.T_base_link("panda_hand_tcp"); };
+  const Eigen::Isometry3d T_base_world = robot.T_world_base().inverse();  // the base is fixed
   const auto start_machine = [&](double t) {
     if (handover_init) {
       machine.StartHandover(t, tcp());
@@ -637,7 +638,7 @@ nlohmann::json RunEpisode(const Scenario& scenario, const EpisodeOptions& option
         p.frame = wrist.Capture();
         self_filter.Apply(tcp(), gripper.ReadState().width_m, &p.frame);
         p.capture_time_s = t;
-        p.T_base_target = robot.T_world_base().inverse() * target.T_world_object();
+        p.T_base_target = T_base_world * target.T_world_object();
         Eigen::Isometry3d T_base_seed = machine.seed();
         if (predicting && machine.phase() != GraspPhase::kHandoverInit) {
           T_base_seed.translation() += predictor.Velocity(t) * (t - last_apply_time_s);

@@ -260,11 +260,10 @@ GraspLabel GraspLabeler::Label(const Eigen::Isometry3d& T_object_grasp) const {
   if (config_.gravity_mps2 > 0.0) {
     shaker.SetGravity(-config_.gravity_mps2 * object.T_world_object().linear().col(2));
   }
-  const Eigen::Isometry3d T_tcp_object_held = T_world_tcp.inverse() * object.T_world_object();
-  const auto slipped = [&] {
-    const Eigen::Isometry3d T_tcp_object = T_world_tcp.inverse() * object.T_world_object();
-    return (T_tcp_object.translation() - T_tcp_object_held.translation()).norm() > config_.max_slip_m;
-  };
+  // the hand's base is the world frame, so how far the object moved in the hand is how far it
+  // moved in the world
+  const Eigen::Vector3d held_at = object.T_world_object().translation();
+  const auto slipped = [&] { return (object.T_world_object().translation() - held_at).norm() > config_.max_slip_m; };
   label.outcome = GraspOutcome::kSuccess;
   for (int phase = 0; phase <= kNumShakePhases + 1; ++phase) {
     if (phase < kNumShakePhases) {

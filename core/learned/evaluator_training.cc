@@ -158,23 +158,23 @@ TrainingResult TrainEvaluator(const GraspDataset& data, const EvaluatorTrainingC
   const float weight_pos = static_cast<float>(train.size()) / (2.0f * positives);
   const float weight_neg = static_cast<float>(train.size()) / (2.0f * negatives);
 
-  PointNetEvaluatorNet net = config.init_path.empty() ? PointNetEvaluatorNet(config.arch) : nullptr;
-  std::vector<std::string> init_held_out;
-  if (!config.init_path.empty()) {
+  PointNetEvaluatorNet net = nullptr;
+  if (config.init_path.empty()) {
+    net = PointNetEvaluatorNet(config.arch);
+  } else {
     EvaluatorModelInfo init_info;
     net = LoadEvaluatorModel(config.init_path, &init_info);
-    net->train();
-    init_held_out = init_info.held_out_objects;
     if (!(init_info.config == config.arch)) {
       throw std::invalid_argument("TrainEvaluator: init weights " + config.init_path.string() +
                                   " are of architecture '" + init_info.config.name + "', not '" +
                                   config.arch.name + "'");
     }
-  }
-  // the held-out figures mean something only if the start never trained on those objects
-  if (log && !config.init_path.empty() && init_held_out != result.split.held_out_objects) {
-    *log << "warning: " << config.init_path.string()
-         << " held out other objects than this split: its held-out figures include trained-on objects\n";
+    // the held-out figures mean something only if the start never trained on those objects
+    if (log && init_info.held_out_objects != result.split.held_out_objects) {
+      *log << "warning: " << config.init_path.string()
+           << " held out other objects than this split: its held-out figures include trained-on objects\n";
+    }
+    net->train();
   }
   torch::optim::Adam optimizer(
       net->parameters(), torch::optim::AdamOptions(config.learning_rate).weight_decay(config.weight_decay));
