@@ -35,23 +35,11 @@ TEST(CampaignTest, HandoverStudyExpandsToEightParticipantsTimesFourObjectsTimesT
   EXPECT_EQ(c.episodes[3].index, 3u);
 }
 
-// The closed-loop keys (method, tracker.*) belong to `vfas run`'s part of the scenario schema;
-// where a build does not have them yet, the episodes of the paper's campaigns cannot be read.
-bool SchemaHas(const std::string& yaml_line) {
-  try {
-    LoadScenarioFromString("duration_s: 1.0\n" + yaml_line + "\n", "schema_probe.yaml");
-    return true;
-  } catch (const ScenarioError&) {
-    return false;
-  }
-}
-
 TEST(CampaignTest, TurntableVariesTheRadiusOfTheRiderAndAdaptiveSampling) {
   const Campaign c = LoadCampaign(kCampaigns + "turntable.yaml");
   ASSERT_EQ(c.episodes.size(), 4u * 3u * 2u * 5u);
   EXPECT_EQ(c.command, EpisodeCommand::kRun);
   EXPECT_EQ(c.report.paper.size(), 6u);
-  if (!SchemaHas("tracker: {adaptive_sampling: true}")) GTEST_SKIP() << "the scenario schema has no tracker.adaptive_sampling yet";
   std::set<double> radii;
   for (const CampaignEpisode& e : c.episodes) {
     if (e.try_index != 0) continue;
@@ -75,7 +63,6 @@ TEST(CampaignTest, FastTurntableSetsTheRadiusAndVariesSpeedAndPredictor) {
   // `set` applies to every episode and is not part of its id
   EXPECT_EQ(c.episodes[0].overrides.front().key_path, "turntable.riders[0].radius_m");
   EXPECT_EQ(c.episodes[0].id.find("radius"), std::string::npos) << c.episodes[0].id;
-  if (!SchemaHas("tracker: {predictor: constant_velocity}")) GTEST_SKIP() << "the scenario schema has no tracker.predictor yet";
   std::set<std::string> speeds;
   for (const CampaignEpisode& e : c.episodes) speeds.insert(DimensionValue(c, e, LoadEpisode(e), "object_speed_cmps"));
   EXPECT_EQ(speeds, (std::set<std::string>{"15.0", "25.0"}));
@@ -89,12 +76,14 @@ TEST(CampaignTest, StaticRunsTenScenesThreeTimesPerMethod) {
   const Campaign c = LoadCampaign(kCampaigns + "static.yaml");
   ASSERT_EQ(c.episodes.size(), 60u);
   EXPECT_EQ(c.report.columns, (std::vector<std::string>{"method"}));
-  if (!SchemaHas("method: open_loop")) GTEST_SKIP() << "the scenario schema has no method yet";
+  std::set<EpisodeMethod> methods;
   for (const CampaignEpisode& e : c.episodes) {
     const Scenario s = LoadEpisode(e);
     EXPECT_EQ(s.objects.size(), 4u) << e.id;
     ASSERT_TRUE(s.judge) << e.id;
+    methods.insert(s.method);
   }
+  EXPECT_EQ(methods, (std::set<EpisodeMethod>{EpisodeMethod::kOpenLoop, EpisodeMethod::kVfas}));
 }
 
 TEST(CampaignTest, HandoverHasThePapersAndHandoverSimsCriteria) {
