@@ -107,24 +107,24 @@ class Shaker final : public PhysicsListener {
   void SetGravity(const Eigen::Vector3d& g_world) { g_world_ = g_world; }
 
   void BeforeStep(double t_s, double /*dt_s*/) override {
-    if (!g_world_.isZero()) {
-      body_->activate(true);
-      body_->applyCentralForce(ToBullet(Eigen::Vector3d(g_world_ / body_->getInvMass())));
-    }
-    if (phase_ < 0) return;
-    const double c = std::cos(2.0 * std::numbers::pi * (t_s - t0_s_) / config_.shake_period_s);
-    const Eigen::Vector3d axis = T_world_tcp_.linear().col(phase_ % 3 == 0 ? 2 : phase_ % 3 - 1);
-    const double mass = 1.0 / body_->getInvMass();
-    Eigen::Vector3d force = Eigen::Vector3d::Zero(), torque = Eigen::Vector3d::Zero();
-    if (phase_ < 3) {
-      force = -mass * config_.shake_linear_mps2 * c * axis;  // phases 0..2: along z, x, y
-    } else {
-      // phases 3..5: about x, y, z through the TCP
-      const Eigen::Vector3d alpha = config_.shake_angular_radps2 * c * T_world_tcp_.linear().col(phase_ - 3);
-      const Eigen::Vector3d r = ToEigen(body_->getCenterOfMassPosition()) - T_world_tcp_.translation();
-      force = -mass * alpha.cross(r);
-      const Eigen::Matrix3d I_world = ToEigen(body_->getInvInertiaTensorWorld()).inverse();
-      torque = -I_world * alpha;
+    // the object's load this step: its weight (if any) plus the shake's inertial load (if shaking)
+    Eigen::Vector3d force = g_world_ / body_->getInvMass(), torque = Eigen::Vector3d::Zero();
+    if (phase_ >= 0) {
+      const double c = std::cos(2.0 * std::numbers::pi * (t_s - t0_s_) / config_.shake_period_s);
+      const Eigen::Vector3d axis = T_world_tcp_.linear().col(phase_ % 3 == 0 ? 2 : phase_ % 3 - 1);
+      const double mass = 1.0 / body_->getInvMass();
+      if (phase_ < 3) {
+        force += -mass * config_.shake_linear_mps2 * c * axis;  // phases 0..2: along z, x, y
+      } else {
+        // phases 3..5: about x, y, z through the TCP
+        const Eigen::Vector3d alpha = config_.shake_angular_radps2 * c * T_world_tcp_.linear().col(phase_ - 3);
+        const Eigen::Vector3d r = ToEigen(body_->getCenterOfMassPosition()) - T_world_tcp_.translation();
+        force += -mass * alpha.cross(r);
+        const Eigen::Matrix3d I_world = ToEigen(body_->getInvInertiaTensorWorld()).inverse();
+        torque = -I_world * alpha;
+      }
+    } else if (g_world_.isZero()) {
+      return;  // held still and weightless: nothing acts on the object
     }
     body_->activate(true);
     body_->applyCentralForce(ToBullet(force));

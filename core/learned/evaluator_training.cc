@@ -174,7 +174,6 @@ TrainingResult TrainEvaluator(const GraspDataset& data, const EvaluatorTrainingC
       *log << "warning: " << config.init_path.string()
            << " held out other objects than this split: its held-out figures include trained-on objects\n";
     }
-    net->train();
   }
   torch::optim::Adam optimizer(
       net->parameters(), torch::optim::AdamOptions(config.learning_rate).weight_decay(config.weight_decay));
